@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'aj_bringup'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Actor-Judge developers',
+    maintainer_email='maintainers@actor-judge.invalid',
+    description='Graph runner, presets, MCAP recorder, bag replay, batch runner, metrics, plots and the aj command line.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'recorder = aj_bringup.recorder_node:main',
+            'replay = aj_bringup.replay:main',
+            'aj = aj_bringup.cli:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Simulated UAV in a building interior: world, dynamics, sensors, battery, rewards; the env node."""
