@@ -1,0 +1,36 @@
+"""Shared pytest fixtures: DDS isolation for every test that starts ROS processes.
+
+Each test gets a ROS_DOMAIN_ID of its own (derived from the run's base domain and a counter), so
+graph tests of one run cannot hear each other or a second run on the same machine. Discovery is
+limited to loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST plus the Fast DDS profile that
+ros2_ws/activate.sh selects).
+"""
+
+import itertools
+import os
+
+import pytest
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+ROOT = os.path.dirname(os.path.abspath(__file__))
+os.environ.setdefault('AJ_ROOT', ROOT)
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
+                      os.path.join(ROOT, 'config', 'fastdds_localhost.xml'))
+
+# Domains 1..232 are valid for Fast DDS; a run uses a window of 40 starting at its base.
+_BASE = int(os.environ.get('ROS_DOMAIN_ID', '0') or 0)
+_counter = itertools.count()
+
+
+def next_domain_id() -> int:
+    """Return a fresh domain id for one test, inside this run's window."""
+    return 1 + (_BASE + next(_counter) * 7) % 200
+
+
+@pytest.fixture
+def ros_domain(monkeypatch):
+    """Give the test (and every process it starts) its own ROS_DOMAIN_ID."""
+    domain = next_domain_id()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return domain
