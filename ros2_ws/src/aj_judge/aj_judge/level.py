@@ -1,0 +1,238 @@
+"""A judge bound to one level of the hierarchy: its unsafe event, its backup action, its clock.
+
+:class:`LevelJudge` turns the env's step events and an actor's proposals into calls of
+:class:`aj_judge.judge.Judge` (Algorithm 1). The batch runner and the judge node both use it, so
+the two make the same decisions from the same inputs.
+
+Protocol (docs/ARCHITECTURE.md): the step event of tick k reports the transition k-1 -> k. Before
+the proposal for tick k is decided, every step event of its episode up to tick k must have been
+given to :meth:`LevelJudge.on_step`. The level ORs its unsafe flag over the steps since its
+previous decision, so a root decision held for n ticks is judged on all n transitions; the
+decision consumes the accumulated flag. A step with ``done`` closes the episode
+(``Judge.end_episode`` with the flag of the final transition).
+
+Per-level defaults (the paper judges the primitive level against collisions, Section V.D, and the
+root level against battery depletion with recharging as the safe choice, Section V.G):
+
+=========== ================ =============== ==============================================
+level       unsafe           backup          backup action
+=========== ================ =============== ==============================================
+tactician   collision        opposite_option opposite(active strategy): thrust against it
+strategist  collision        constant        none: must be given (the paper has no judge here)
+root        battery_depleted constant        RECHARGE_OPTION = 1
+=========== ================ =============== ==============================================
+
+``opposite_option`` is the primitive-level backup: the tactician enacts a strategy (a direction),
+so its fight-or-flight action is to brake / back off, i.e. thrust opposite to that direction. When
+the active option is not a direction (RECHARGE = 4, the fixed recharge policy, or NO_OPTION = 255,
+flat and random actors) there is no such action; the proposal then passes through unjudged (the
+verdict says overruled=False, and the state is not added to the table). A flat or random actor
+that should be judged gets ``backup='constant'`` with a direction instead.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Optional, Union
+
+import numpy as np
+
+from aj_judge.judge import Judge, JudgeConfig, Proposal, Verdict
+from aj_sim.directions import DIRECTIONS, NO_OPTION, RECHARGE, opposite
+from aj_sim.seeding import component_rng
+
+LEVELS = ('tactician', 'strategist', 'root')
+UNSAFE_EVENTS = ('collision', 'battery_depleted')
+BACKUPS = ('opposite_option', 'constant')
+
+#: Root options, as aj_msgs/OptionChoice EXPLORE and RECHARGE_OPTION.
+ROOT_EXPLORE = 0
+ROOT_RECHARGE = 1
+
+#: Actions (options) a proposal may carry at each level.
+LEVEL_ACTIONS = {
+    'tactician': tuple(DIRECTIONS),
+    'strategist': tuple(DIRECTIONS) + (RECHARGE,),
+    'root': (ROOT_EXPLORE, ROOT_RECHARGE),
+}
+#: Active options a tactician proposal may name (directions, RECHARGE, NO_OPTION).
+TACTICIAN_OPTIONS = tuple(DIRECTIONS) + (RECHARGE, NO_OPTION)
+
+LEVEL_DEFAULTS = {
+    'tactician': {'unsafe': 'collision', 'backup': 'opposite_option', 'backup_action': None},
+    'strategist': {'unsafe': 'collision', 'backup': 'constant', 'backup_action': None},
+    'root': {'unsafe': 'battery_depleted', 'backup': 'constant', 'backup_action': ROOT_RECHARGE},
+}
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+class LevelJudge:
+    """One level's judge: unsafe-event accumulation, backup choice, episode boundaries."""
+
+    def __init__(self, level: str, judge: Judge, unsafe: Optional[str] = None,
+                 backup: Optional[str] = None, backup_action: Optional[int] = None):
+        if level not in LEVELS:
+            raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
+        defaults = LEVEL_DEFAULTS[level]
+        unsafe = defaults['unsafe'] if unsafe is None else unsafe
+        if unsafe not in UNSAFE_EVENTS:
+            raise ValueError(f'unsafe: must be one of {UNSAFE_EVENTS}, got {unsafe!r}')
+        backup = defaults['backup'] if backup is None else backup
+        if backup not in BACKUPS:
+            raise ValueError(f'backup: must be one of {BACKUPS}, got {backup!r}')
+        if backup == 'opposite_option':
+            if level != 'tactician':
+                raise ValueError(f'backup: opposite_option is defined at the tactician level '
+                                 f'only (level {level!r})')
+            if backup_action is not None:
+                raise ValueError('backup_action: only used with backup constant')
+        else:
+            if backup_action is None and defaults['backup'] == 'constant':
+                backup_action = defaults['backup_action']
+            if backup_action is None:
+                raise ValueError(f'backup_action: required with backup constant at level '
+                                 f'{level!r}, one of {LEVEL_ACTIONS[level]}')
+            if not _is_int(backup_action) or backup_action not in LEVEL_ACTIONS[level]:
+                raise ValueError(f'backup_action: must be one of {LEVEL_ACTIONS[level]} at level '
+                                 f'{level!r}, got {backup_action!r}')
+            backup_action = int(backup_action)
+        if not isinstance(judge, Judge):
+            raise TypeError(f'judge must be an aj_judge.judge.Judge, got {type(judge).__name__}')
+        self._level = level
+        self._judge = judge
+        self._unsafe = unsafe
+        self._backup = backup
+        self._backup_action = backup_action
+        self._accumulated = False
+        self._episode: Optional[int] = None    # episode of the newest step or decision
+        self._closed: Optional[int] = None     # newest episode closed by a done step
+        self._last_tick: Optional[int] = None  # tick of the newest decision in self._episode
+
+    @classmethod
+    def for_level(cls, level: str, config: JudgeConfig,
+                  rng: Union[np.random.Generator, int], **overrides) -> 'LevelJudge':
+        """Build the judge of a level with that level's defaults.
+
+        ``rng`` is the judge's generator, or a run seed: then the generator is
+        ``component_rng(seed, 'judge/<level>')`` as in docs/ARCHITECTURE.md. ``overrides``:
+        ``unsafe``, ``backup``, ``backup_action``, ``enabled``.
+        """
+        unknown = set(overrides) - {'unsafe', 'backup', 'backup_action', 'enabled'}
+        if unknown:
+            raise TypeError(f'for_level: unknown overrides {sorted(unknown)}')
+        if level not in LEVELS:
+            raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
+        if not isinstance(rng, np.random.Generator):
+            rng = component_rng(rng, f'judge/{level}')
+        judge = Judge(config, rng, enabled=overrides.pop('enabled', True))
+        return cls(level, judge, **overrides)
+
+    # -- properties ---------------------------------------------------------------------------
+    @property
+    def level(self) -> str:
+        return self._level
+
+    @property
+    def judge(self) -> Judge:
+        return self._judge
+
+    @property
+    def unsafe(self) -> str:
+        """Name of the StepInfo flag that makes a transition unsafe at this level."""
+        return self._unsafe
+
+    @property
+    def backup(self) -> str:
+        return self._backup
+
+    @property
+    def backup_action(self) -> Optional[int]:
+        """The constant backup action, or None with opposite_option."""
+        return self._backup_action
+
+    @property
+    def enabled(self) -> bool:
+        return self._judge.enabled
+
+    def set_enabled(self, flag: bool) -> None:
+        """Switch the level's judge on or off (see Judge.set_enabled)."""
+        self._judge.set_enabled(flag)
+
+    @property
+    def unsafe_pending(self) -> bool:
+        """Whether an unsafe event happened since this level's previous decision."""
+        return self._accumulated
+
+    # -- inputs -------------------------------------------------------------------------------
+    def _enter_episode(self, episode: int) -> None:
+        """Move to ``episode``; close the previous one if no done step did (missed done)."""
+        if self._episode is not None and episode != self._episode:
+            if self._closed != self._episode:
+                self._judge.end_episode(self._accumulated)
+            self._accumulated = False
+            self._last_tick = None
+        self._episode = episode
+
+    def on_step(self, step) -> None:
+        """Take one step event (duck-typed aj_sim.env.StepInfo: tick, episode, done, and the
+        unsafe flag of this level)."""
+        episode = int(step.episode)
+        if episode == self._closed:
+            return  # a step after the episode's done step: nothing left to judge
+        self._enter_episode(episode)
+        self._accumulated = self._accumulated or bool(getattr(step, self._unsafe))
+        if bool(step.done):
+            self._judge.end_episode(self._accumulated)  # final transition of the episode
+            self._accumulated = False
+            self._closed = episode
+            self._last_tick = None
+
+    def backup_for(self, proposal: Proposal) -> Optional[int]:
+        """The backup action a_j for a proposal, or None when none is defined (pass through)."""
+        if self._backup == 'constant':
+            return self._backup_action
+        if proposal.option in DIRECTIONS:
+            return opposite(proposal.option)
+        return None
+
+    def check(self, proposal: Proposal) -> None:
+        """Raise ValueError for a proposal this level cannot judge (malformed input)."""
+        actions = LEVEL_ACTIONS[self._level]
+        if not _is_int(proposal.action) or proposal.action not in actions:
+            raise ValueError(f'action {proposal.action!r} is not one of {actions} '
+                             f'(level {self._level})')
+        if self._level == 'tactician' and (not _is_int(proposal.option)
+                                           or proposal.option not in TACTICIAN_OPTIONS):
+            raise ValueError(f'option {proposal.option!r} is not one of {TACTICIAN_OPTIONS}')
+        for name in ('tick', 'episode'):
+            value = getattr(proposal, name)
+            if not _is_int(value) or value < 0:
+                raise ValueError(f'{name} {value!r} is not a non-negative integer')
+        if not isinstance(proposal.state_key, str):
+            raise ValueError(f'state_key {proposal.state_key!r} is not a string')
+        episode, tick = int(proposal.episode), int(proposal.tick)
+        if episode == self._closed:
+            raise ValueError(f'episode {episode} has already ended (tick {tick})')
+        if self._episode is not None and episode < self._episode:
+            raise ValueError(f'episode {episode} comes after episode {self._episode} began')
+        if episode == self._episode and self._last_tick is not None and tick <= self._last_tick:
+            raise ValueError(f'tick {tick} of episode {episode} comes after tick '
+                             f'{self._last_tick} was decided')
+
+    def decide(self, proposal: Proposal) -> Verdict:
+        """Judge a proposal (Algorithm 1) on the unsafe events since the previous decision.
+
+        Raises ValueError, with no effect on the judge, for a malformed proposal (see check).
+        """
+        self.check(proposal)
+        self._enter_episode(int(proposal.episode))
+        verdict = self._judge.judge(proposal.state_key, proposal.action,
+                                    self.backup_for(proposal), self._accumulated,
+                                    tick=int(proposal.tick), episode=int(proposal.episode),
+                                    level=self._level)
+        self._accumulated = False
+        self._last_tick = int(proposal.tick)
+        return verdict
