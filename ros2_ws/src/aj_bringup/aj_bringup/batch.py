@@ -1,0 +1,76 @@
+"""The in-process runner: the env core and the same agent and judge classes as the nodes, no DDS.
+
+`run_batch(spec)` plays `spec.episodes` episodes and returns the run's `RunMetrics`. It drives
+the components in the order of the graph's tick protocol (docs/ARCHITECTURE.md; the protocol
+itself is `aj_agent.hierarchy`), each component with its own generator
+`component_rng(spec.seed, name)`, so a lockstep graph run of the same spec gives the same
+episodes, step for step.
+"""
+
+import time
+
+from aj_bringup.metrics import RunMetrics
+from aj_bringup.presets import RunSpec
+
+
+def make_env(spec: RunSpec):
+    """The env core of a run: the spec's world and its battery / step-cap settings."""
+    from aj_sim.config import SimConfig
+    from aj_sim.env import UavEnv
+    from aj_sim.world import load_world
+    overrides = {'battery': spec.battery_on}
+    if spec.max_steps is not None:
+        overrides['max_steps'] = spec.max_steps
+    config = SimConfig(**overrides)
+    config.validate()
+    return UavEnv(load_world(spec.world_path), config)
+
+
+def make_judges(spec: RunSpec) -> dict:
+    """One LevelJudge per judged level, each with generator 'judge/<level>' of the seed."""
+    from aj_judge.level import LevelJudge
+    return {level: LevelJudge.for_level(level, spec.judge_config, spec.seed)
+            for level in spec.judged_levels}
+
+
+def make_controller(spec: RunSpec):
+    """The actor of a preset, with the act(tick, episode, obs, step) interface."""
+    from aj_agent import hierarchy
+    if spec.agent == 'random':
+        return hierarchy.RandomController(seed=spec.seed)
+    if spec.agent == 'flat':
+        return hierarchy.FlatController(seed=spec.seed)
+    return hierarchy.HierarchicalAgent(seed=spec.seed, judges=make_judges(spec),
+                                       battery=spec.battery_on)
+
+
+def run_batch(spec: RunSpec, progress=None) -> RunMetrics:
+    """Run `spec` in-process; `progress(row)` is called after each episode."""
+    spec.validate()
+    env = make_env(spec)
+    controller = make_controller(spec)
+    metrics = RunMetrics(v_safe=env.config.v_safe)
+    for episode in range(spec.episodes):
+        obs, info = env.reset(seed=spec.seed if episode == 0 else None)
+        step = info['step']
+        while True:
+            metrics.on_step(step)
+            if step.done:
+                controller.end_episode(step.tick, step.episode, obs, step)
+                break
+            command, verdicts = controller.act(step.tick, step.episode, obs, step)
+            for verdict in verdicts:
+                metrics.on_verdict(verdict.level, verdict)
+            obs, _, _, _, info = env.step(command)
+            step = info['step']
+        if progress is not None:
+            progress(metrics.episodes[step.episode])
+    return metrics
+
+
+def timed_batch(spec: RunSpec):
+    """Run `spec` and return (metrics, primitive steps, wall seconds)."""
+    start = time.perf_counter()
+    metrics = run_batch(spec)
+    seconds = time.perf_counter() - start
+    return metrics, sum(row.steps for row in metrics.finished()), seconds

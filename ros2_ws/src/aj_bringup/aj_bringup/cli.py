@@ -1,0 +1,212 @@
+"""The `aj` command line: run the graph, run experiments in-process, report, replay, bench.
+
+    aj run [PRESET] [--episodes N] [--seed S] [--judge LEVEL=on|off]... [--judge-preset ROW]
+           [--mode lockstep|realtime] [--rtf X] [--world FILE] [--battery] [--out DIR]
+    aj experiment STUDY|PRESET [--episodes N] [--trials T] [--seed S] [--workers W]
+           [--judge-preset ROW] [--battery] [--out DIR]
+    aj report PATH [--out DIR]
+    aj replay BAG [--rate R]
+    aj bag reindex BAG
+    aj bench [env|agents|graph]
+
+A user's mistake (bad flag, value out of range, missing file) prints one line starting
+`error:` and exits with status 2; no traceback.
+"""
+
+import argparse
+import os
+import sys
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user's mistake: printed as one `error:` line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump (DESIGN.md: command line)
+        raise UsageError(f'{self.prog}: {message}')
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a positive integer, got {text!r}') from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'expected a positive integer, got {text!r}')
+    return value
+
+
+def _seed(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a non-negative integer, got {text!r}') from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'expected a non-negative integer, got {text!r}')
+    return value
+
+
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected a positive number, got {text!r}') from None
+    if not value > 0 or value != value or value == float('inf'):
+        raise argparse.ArgumentTypeError(f'expected a positive number, got {text!r}')
+    return value
+
+
+def _row(text):
+    value = _positive_int(text)
+    if value > 8:
+        raise argparse.ArgumentTypeError(f'Table 3 has rows 1 to 8, got {text!r}')
+    return value
+
+
+def _judge_switch(text):
+    from aj_bringup.presets import LEVELS
+    level, sep, state = text.partition('=')
+    if not sep or level not in LEVELS or state not in ('on', 'off'):
+        raise argparse.ArgumentTypeError(
+            f'expected LEVEL=on|off with LEVEL one of {", ".join(LEVELS)}, got {text!r}')
+    return level, state == 'on'
+
+
+def _existing_file(text):
+    if not os.path.isfile(text):
+        raise argparse.ArgumentTypeError(f'no such file: {text}')
+    return text
+
+
+def _existing_path(text):
+    if not os.path.exists(text):
+        raise argparse.ArgumentTypeError(f'no such file or directory: {text}')
+    return text
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from aj_bringup.presets import PRESETS
+    parser = _Parser(prog='aj', description='Actor-judge: safe exploration for hierarchical RL.')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND', parser_class=_Parser)
+    sub.required = True
+
+    run = sub.add_parser('run', help='start the node graph of a preset, record it, report it')
+    run.add_argument('preset', nargs='?', default='shrl', choices=list(PRESETS), metavar='PRESET',
+                     help=f'one of {", ".join(PRESETS)} (default shrl)')
+    run.add_argument('--episodes', type=_positive_int, default=20)
+    run.add_argument('--seed', type=_seed, default=1)
+    run.add_argument('--judge', type=_judge_switch, action='append', default=[],
+                     metavar='LEVEL=on|off', help='switch the judge of a level on or off')
+    run.add_argument('--judge-preset', type=_row, default=1, metavar='ROW',
+                     help='Table 3 row of every judge (1-8, default 1)')
+    run.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    run.add_argument('--rtf', type=_positive_float, default=1.0,
+                     help='real-time factor of realtime mode')
+    run.add_argument('--world', type=_existing_file, default=None)
+    run.add_argument('--battery', action='store_true', help='battery model on')
+    run.add_argument('--max-steps', type=_positive_int, default=None,
+                     help='episode step cap [command intervals]')
+    run.add_argument('--out', default=None, help='run folder (bag in OUT/bag/)')
+    run.add_argument('--no-record', action='store_true', help='do not record a bag')
+    run.add_argument('--respawn', action='store_true',
+                     help='restart a node that dies instead of ending the run')
+
+    exp = sub.add_parser('experiment', help='run a study or a preset in-process over trials')
+    exp.add_argument('target', metavar='STUDY|PRESET')
+    exp.add_argument('--episodes', type=_positive_int, default=150)
+    exp.add_argument('--trials', type=_positive_int, default=10)
+    exp.add_argument('--seed', type=_seed, default=1)
+    exp.add_argument('--workers', type=_positive_int, default=None)
+    exp.add_argument('--judge-preset', type=_row, default=1, metavar='ROW')
+    exp.add_argument('--battery', action='store_true')
+    exp.add_argument('--world', type=_existing_file, default=None)
+    exp.add_argument('--max-steps', type=_positive_int, default=None)
+    exp.add_argument('--out', default=None)
+
+    rep = sub.add_parser('report', help='tables and figures of a bag, a run or an experiment')
+    rep.add_argument('path', type=_existing_path, metavar='PATH')
+    rep.add_argument('--out', default=None)
+
+    rpl = sub.add_parser('replay', help='republish a bag with its clock')
+    rpl.add_argument('bag', type=_existing_path, metavar='BAG')
+    rpl.add_argument('--rate', type=_positive_float, default=1.0)
+
+    bag = sub.add_parser('bag', help='bag tools')
+    bag_sub = bag.add_subparsers(dest='bag_command', metavar='COMMAND', parser_class=_Parser)
+    bag_sub.required = True
+    reindex = bag_sub.add_parser('reindex', help='rebuild index and metadata after a crash')
+    reindex.add_argument('bag', type=_existing_path, metavar='BAG')
+
+    bench = sub.add_parser('bench', help='print throughput figures (min and median)')
+    bench.add_argument('what', nargs='?', default='all', choices=('all', 'env', 'agents', 'graph'))
+    bench.add_argument('--repeats', type=_positive_int, default=5)
+    return parser
+
+
+def _cmd_run(args) -> int:
+    from aj_bringup.graph import run_graph
+    from aj_bringup.presets import RunSpec
+    spec = RunSpec(preset=args.preset, episodes=args.episodes, seed=args.seed,
+                   judge_row=args.judge_preset, battery=True if args.battery else None,
+                   world=args.world, max_steps=args.max_steps, mode=args.mode, rtf=args.rtf)
+    spec = spec.with_judge_switches(dict(args.judge)).validate()
+    return run_graph(spec, out=args.out, record=not args.no_record, respawn=args.respawn)
+
+
+def _cmd_experiment(args) -> int:
+    from aj_bringup.experiment import run_experiment
+    return run_experiment(args.target, episodes=args.episodes, trials=args.trials,
+                          seed=args.seed, workers=args.workers, judge_row=args.judge_preset,
+                          battery=args.battery, world=args.world, max_steps=args.max_steps,
+                          out=args.out)
+
+
+def _cmd_report(args) -> int:
+    from aj_bringup.reporting import report_path
+    return report_path(args.path, out=args.out)
+
+
+def _cmd_replay(args) -> int:
+    from aj_bringup.replay import run_replay
+    return run_replay(args.bag, rate=args.rate)
+
+
+def _cmd_bag(args) -> int:
+    from aj_bringup.bag import reindex
+    result = reindex(args.bag)
+    print(result if isinstance(result, str) else f'reindexed {args.bag}')
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from aj_bringup.bench import run_bench
+    return run_bench(args.what, repeats=args.repeats)
+
+
+COMMANDS = {'run': _cmd_run, 'experiment': _cmd_experiment, 'report': _cmd_report,
+            'replay': _cmd_replay, 'bag': _cmd_bag, 'bench': _cmd_bench}
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        args = build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except UsageError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    except (ValueError, FileNotFoundError) as exc:  # bad value found past argument parsing
+        if os.environ.get('AJ_DEBUG'):
+            raise
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print('interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,155 @@
+"""Run presets and the run specification shared by the batch runner and the graph runner.
+
+A preset names an actor and where judges sit (paper Section IV.C and V):
+
+============== ============ ====================== =======
+preset         actor        judges                 battery
+============== ============ ====================== =======
+random         random       -                      off
+flat           flat SARSA   -                      off
+hrl            hierarchy    -                      off
+shrl           hierarchy    tactician              off
+shrl-battery   hierarchy    tactician, root        on
+============== ============ ====================== =======
+
+Judges use a row of the paper's Table 3 (row 1 by default: j0 0.95, phi 0.95, rho 1.5, lower
+bound 1e-3). `RunSpec` is everything that defines a run; the same spec gives the same run
+in-process and as a node graph.
+"""
+
+import dataclasses
+import os
+from typing import Optional
+
+from aj_judge.presets import preset as judge_row
+from aj_judge.judge import JudgeConfig
+
+LEVELS = ('tactician', 'strategist', 'root')
+MODES = ('lockstep', 'realtime')
+
+
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    """An actor and its judges."""
+
+    name: str
+    #: 'random', 'flat' or 'hrl' (the root -> strategist -> tactician hierarchy).
+    agent: str
+    #: Levels that have a judge.
+    judges: tuple = ()
+    #: Battery model on (the root then chooses between exploring and recharging).
+    battery: bool = False
+
+
+PRESETS = {
+    'random': Preset('random', 'random'),
+    'flat': Preset('flat', 'flat'),
+    'hrl': Preset('hrl', 'hrl'),
+    'shrl': Preset('shrl', 'hrl', ('tactician',)),
+    'shrl-battery': Preset('shrl-battery', 'hrl', ('tactician', 'root'), battery=True),
+}
+
+
+def default_world() -> str:
+    """Path of the default world (aj_sim/config/worlds/building.yaml), installed or in source."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = os.path.join(get_package_share_directory('aj_sim'), 'config', 'worlds',
+                            'building.yaml')
+        if os.path.isfile(path):
+            return path
+    except Exception:  # noqa: BLE001 - not built / not on the ament index: use the source tree
+        pass
+    here = os.path.dirname(os.path.abspath(__file__))
+    return os.path.normpath(os.path.join(here, '..', '..', 'aj_sim', 'config', 'worlds',
+                                         'building.yaml'))
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines one run (one trial)."""
+
+    #: Preset name (a key of PRESETS).
+    preset: str = 'shrl'
+    #: Episodes to run; an episode ends at the goal or at the step cap.
+    episodes: int = 150
+    #: Base seed of every component's generator (aj_sim.seeding.component_rng).
+    seed: int = 1
+    #: Judge on/off per level; None keeps the preset's choice.
+    judges: Optional[tuple] = None
+    #: Table 3 row (1..8) of every judge of the run.
+    judge_row: int = 1
+    #: Battery model on; None keeps the preset's choice.
+    battery: Optional[bool] = None
+    #: World file (YAML); None is the default building.
+    world: Optional[str] = None
+    #: Episode step cap [command intervals]; None keeps the env's default.
+    max_steps: Optional[int] = None
+    #: Graph time mode.
+    mode: str = 'lockstep'
+    #: Real-time factor of realtime mode.
+    rtf: float = 1.0
+
+    def validate(self) -> 'RunSpec':
+        if self.preset not in PRESETS:
+            raise ValueError(f'preset: unknown {self.preset!r}; one of {", ".join(PRESETS)}')
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(f'episodes: must be a positive integer, got {self.episodes!r}')
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f'seed: must be a non-negative integer, got {self.seed!r}')
+        if self.judges is not None:
+            for level in self.judges:
+                if level not in LEVELS:
+                    raise ValueError(f'judge: unknown level {level!r}; one of {", ".join(LEVELS)}')
+            if self.agent != 'hrl' and self.judges:
+                raise ValueError(f'judge: the {self.preset} actor has no hierarchy levels to judge')
+        judge_row(self.judge_row)  # raises ValueError for rows outside 1..8
+        if self.max_steps is not None and (not isinstance(self.max_steps, int)
+                                           or self.max_steps < 1):
+            raise ValueError(f'max_steps: must be a positive integer, got {self.max_steps!r}')
+        if self.mode not in MODES:
+            raise ValueError(f'mode: must be lockstep or realtime, got {self.mode!r}')
+        if not self.rtf > 0:
+            raise ValueError(f'rtf: must be > 0, got {self.rtf!r}')
+        if self.world is not None and not os.path.isfile(self.world):
+            raise ValueError(f'world: no such file: {self.world}')
+        return self
+
+    @property
+    def agent(self) -> str:
+        return PRESETS[self.preset].agent
+
+    @property
+    def judged_levels(self) -> tuple:
+        """Levels with a judge in this run, in hierarchy order."""
+        chosen = PRESETS[self.preset].judges if self.judges is None else self.judges
+        return tuple(level for level in LEVELS if level in chosen)
+
+    @property
+    def battery_on(self) -> bool:
+        return PRESETS[self.preset].battery if self.battery is None else self.battery
+
+    @property
+    def world_path(self) -> str:
+        return self.world or default_world()
+
+    @property
+    def judge_config(self) -> JudgeConfig:
+        return judge_row(self.judge_row)
+
+    def with_judge_switches(self, switches: dict) -> 'RunSpec':
+        """Apply `--judge LEVEL=on|off` switches to the preset's judged levels."""
+        levels = set(self.judged_levels)
+        for level, on in switches.items():
+            (levels.add if on else levels.discard)(level)
+        return dataclasses.replace(self, judges=tuple(sorted(levels, key=LEVELS.index)))
+
+    def meta(self) -> dict:
+        """What run.json records about the spec."""
+        return {
+            'preset': self.preset, 'agent': self.agent, 'episodes': self.episodes,
+            'seed': self.seed, 'judged_levels': list(self.judged_levels),
+            'judge_row': self.judge_row, 'judge': dataclasses.asdict(self.judge_config),
+            'battery': self.battery_on, 'world': os.path.basename(self.world_path),
+            'max_steps': self.max_steps, 'mode': self.mode, 'rtf': self.rtf,
+        }
