@@ -80,6 +80,7 @@ class RunMetrics:
         self._judge: dict[tuple[int, str], _JudgeEpisode] = {}
         self._judge_states: dict[str, set] = {}
         self._judge_rows: list[tuple] = []
+        self._last_tick: dict[int, int] = {}
 
     def _row(self, episode: int) -> EpisodeRow:
         row = self.episodes.get(episode)
@@ -90,7 +91,11 @@ class RunMetrics:
     def on_step(self, step) -> None:
         """Count one step event (tick k reports the transition k-1 -> k)."""
         row = self._row(int(step.episode))
-        if int(step.tick) == 0:
+        tick = int(step.tick)
+        if tick <= self._last_tick.get(row.episode, -1):
+            return  # a step event published again (lockstep re-send) counts once
+        self._last_tick[row.episode] = tick
+        if tick == 0:
             return
         row.steps += 1
         row.ret += f32(step.reward)
@@ -99,7 +104,7 @@ class RunMetrics:
             row.collisions += 1
             if speed >= self.v_safe:
                 row.fast_collisions += 1
-            self.collisions.append((row.episode, int(step.tick), speed))
+            self.collisions.append((row.episode, tick, speed))
         if step.battery_depleted:
             row.battery_depletions += 1
         if step.goal_reached:

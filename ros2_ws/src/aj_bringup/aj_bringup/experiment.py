@@ -1,0 +1,187 @@
+"""`aj experiment`: the paper's studies in-process, over many trials, in parallel workers.
+
+Studies (paper Section V):
+
+=========== ==========================================================================
+table2      random (one trial, as in the paper), flat, hrl, shrl     (Table 2, Fig. 10-13)
+table3      shrl with each judge setting of Table 3, rows 1-8          (Table 3, Fig. 14)
+battery     shrl-battery with the root-level judge off and on           (Fig. 15)
+all         the three above
+=========== ==========================================================================
+
+A preset name instead of a study runs that preset alone (`trial_<k>/` folders). Trial k of base
+seed S uses seed S + k - 1, so trial 1 is the run `aj run PRESET --seed S` makes. A trial writes
+its folder atomically (a temporary folder renamed when complete), so an interrupted experiment
+keeps its finished trials, and running the same command again resumes without redoing them.
+Results do not depend on the number of workers: every trial is an independent, seeded run.
+"""
+
+import dataclasses
+import json
+import multiprocessing
+import os
+import shutil
+import sys
+import time
+
+from aj_bringup.presets import PRESETS, RunSpec
+
+STUDIES = ('table2', 'table3', 'battery', 'all')
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """One trial of one setting."""
+
+    study: str
+    setting: str
+    trial: int
+    spec: RunSpec
+    folder: str
+
+
+def study_settings(study: str, base: RunSpec) -> list:
+    """(setting name, spec, trials override or None) of a study."""
+    if study == 'table2':
+        return [('random', dataclasses.replace(base, preset='random'), 1),
+                ('flat', dataclasses.replace(base, preset='flat'), None),
+                ('hrl', dataclasses.replace(base, preset='hrl'), None),
+                ('shrl', dataclasses.replace(base, preset='shrl'), None)]
+    if study == 'table3':
+        return [(f'row{row}', dataclasses.replace(base, preset='shrl', judge_row=row), None)
+                for row in range(1, 9)]
+    if study == 'battery':
+        on = dataclasses.replace(base, preset='shrl-battery', judges=None)
+        off = dataclasses.replace(on, judges=('tactician',))
+        return [('battery-off', off, None), ('battery-on', on, None)]
+    raise ValueError(f'unknown study {study!r}')
+
+
+def plan(target: str, base: RunSpec, trials: int, out: str) -> list:
+    """Every task of an experiment, in a fixed order."""
+    tasks = []
+    if target in PRESETS:
+        spec = dataclasses.replace(base, preset=target)
+        for k in range(1, trials + 1):
+            tasks.append(Task(target, target, k, dataclasses.replace(spec, seed=base.seed + k - 1),
+                              os.path.join(out, f'trial_{k}')))
+        return tasks
+    studies = ('table2', 'table3', 'battery') if target == 'all' else (target,)
+    for study in studies:
+        root = os.path.join(out, study) if target == 'all' else out
+        for setting, spec, fixed in study_settings(study, base):
+            for k in range(1, (fixed or trials) + 1):
+                tasks.append(Task(study, setting, k,
+                                  dataclasses.replace(spec, seed=base.seed + k - 1),
+                                  os.path.join(root, setting, f'trial_{k}')))
+    return tasks
+
+
+def is_done(task: Task) -> bool:
+    """A trial is done when its folder holds run.json (written last, then renamed into place)."""
+    return os.path.isfile(os.path.join(task.folder, 'run.json'))
+
+
+def run_task(task: Task) -> tuple:
+    """Run one trial into its folder; return (task, primitive steps, wall seconds)."""
+    from aj_bringup.batch import timed_batch
+    metrics, steps, seconds = timed_batch(task.spec)
+    tmp = task.folder + '.partial'
+    shutil.rmtree(tmp, ignore_errors=True)
+    meta = dict(task.spec.meta(), study=task.study, setting=task.setting, trial=task.trial,
+                runner='in-process', steps=steps, wall_seconds=round(seconds, 3))
+    metrics.write(tmp, meta=meta)
+    shutil.rmtree(task.folder, ignore_errors=True)
+    os.replace(tmp, task.folder)
+    return task, steps, seconds
+
+
+class Progress:
+    """A one-line progress bar on stderr: trials done, steps/s, time left."""
+
+    def __init__(self, total: int, done: int, workers: int, stream=sys.stderr):
+        self.total, self.done, self.workers, self.stream = total, done, workers, stream
+        self.start = time.monotonic()
+        self.finished_now = 0
+        self.steps = 0
+
+    def update(self, steps: int) -> None:
+        self.done += 1
+        self.finished_now += 1
+        self.steps += steps
+        elapsed = time.monotonic() - self.start
+        left = (self.total - self.done) * elapsed / self.finished_now
+        width = 30
+        filled = int(width * self.done / max(self.total, 1))
+        bar = '#' * filled + '.' * (width - filled)
+        rate = self.steps / elapsed if elapsed > 0 else 0.0
+        self.stream.write(f'\r[{bar}] {self.done}/{self.total} trials  {rate:,.0f} steps/s  '
+                          f'elapsed {_clock(elapsed)}  left ~{_clock(left)} ')
+        self.stream.flush()
+
+    def close(self) -> None:
+        self.stream.write('\n')
+        self.stream.flush()
+
+
+def _clock(seconds: float) -> str:
+    seconds = int(round(seconds))
+    return f'{seconds // 60}m{seconds % 60:02d}s'
+
+
+def default_out(target: str) -> str:
+    stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+    return os.path.join('runs', f'{stamp}_experiment_{target}')
+
+
+def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int = 1,
+                   workers: int | None = None, judge_row: int = 1, battery: bool = False,
+                   world: str | None = None, max_steps: int | None = None,
+                   out: str | None = None, report: bool = True, quiet: bool = False) -> int:
+    """Run (or resume) an experiment and write its report; return the exit status."""
+    if target not in STUDIES and target not in PRESETS:
+        raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
+                         f'{", ".join(STUDIES)}; presets: {", ".join(PRESETS)}')
+    base = RunSpec(preset='shrl', episodes=episodes, seed=seed, judge_row=judge_row,
+                   battery=True if battery else None, world=world, max_steps=max_steps)
+    if target in PRESETS:
+        dataclasses.replace(base, preset=target).validate()
+    else:
+        base.validate()
+    out = out or default_out(target)
+    tasks = plan(target, base, trials, out)
+    todo = [task for task in tasks if not is_done(task)]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(todo) or 1))
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, 'experiment.json'), 'w') as f:
+        json.dump({'target': target, 'episodes': episodes, 'trials': trials, 'seed': seed,
+                   'judge_row': judge_row, 'battery': battery, 'world': world,
+                   'max_steps': max_steps}, f, indent=2, sort_keys=True)
+        f.write('\n')
+    if not quiet:
+        print(f'experiment {target}: {len(tasks)} trials ({len(tasks) - len(todo)} already done), '
+              f'{workers} workers, output {out}', file=sys.stderr)
+    progress = Progress(len(tasks), len(tasks) - len(todo), workers,
+                        stream=sys.stderr if not quiet else open(os.devnull, 'w'))
+    # Longest first (flat and random episodes are the longest) packs the workers better.
+    cost = {'random': 3, 'flat': 2}
+    todo.sort(key=lambda t: -cost.get(t.spec.preset, 1))
+    try:
+        if workers == 1:
+            for task in todo:
+                progress.update(run_task(task)[1])
+        else:
+            ctx = multiprocessing.get_context('spawn')
+            with ctx.Pool(workers) as pool:
+                for _, steps, _ in pool.imap_unordered(run_task, todo):
+                    progress.update(steps)
+    except KeyboardInterrupt:
+        progress.close()
+        print(f'interrupted: {progress.done}/{len(tasks)} trials kept in {out}; run the same '
+              f'command again to resume', file=sys.stderr)
+        return 130
+    progress.close()
+    if report:
+        from aj_bringup.reporting import report_experiment
+        report_experiment(out, target)
+    return 0

@@ -1,0 +1,70 @@
+"""RunMetrics: per-episode measures from step events and verdicts, written as run folders."""
+
+import csv
+import math
+from types import SimpleNamespace as NS
+
+import pytest
+
+from aj_bringup.metrics import EPISODE_COLUMNS, RunMetrics
+
+
+def step(episode, tick, reward=-1.0, speeds=(), depleted=False, goal=False, done=False):
+    return NS(episode=episode, tick=tick, reward=reward, impact_speeds=list(speeds),
+              battery_depleted=depleted, goal_reached=goal, done=done)
+
+
+def verdict(episode, overruled, probability, key='s'):
+    return NS(episode=episode, overruled=overruled, probability=probability, state_key=key)
+
+
+def read(path):
+    with open(path) as f:
+        return list(csv.reader(f))
+
+
+def test_episode_rows_count_steps_rewards_collisions(tmp_path):
+    m = RunMetrics()
+    m.on_step(step(0, 0, reward=0.0))          # opens the episode, adds no step
+    m.on_step(step(0, 1, reward=-10.0, speeds=(2.6, 0.7)))
+    m.on_verdict('tactician', verdict(0, True, 0.95, 'a'))
+    m.on_verdict('tactician', verdict(0, False, 0.5, 'b'))
+    m.on_step(step(0, 2, reward=-10.0, depleted=True))
+    m.on_step(step(0, 3, reward=0.0, goal=True, done=True))
+    m.on_step(step(1, 0, reward=0.0))          # an unfinished episode is not written
+    m.on_step(step(1, 1, speeds=(3.0,)))
+    m.write(str(tmp_path), meta={'seed': 3})
+    rows = read(tmp_path / 'episodes.csv')
+    assert tuple(rows[0]) == EPISODE_COLUMNS
+    assert rows[1:] == [['1', '3', '-20.0', '2', '1', '1', '1', '1']]
+    assert read(tmp_path / 'collisions.csv')[1:] == [['1', '1', '2.6000'], ['1', '1', '0.7000']]
+    judge = read(tmp_path / 'judge.csv')
+    assert judge[1] == ['1', 'tactician', '2', '1', '0.725000', '2']
+    assert (tmp_path / 'run.json').read_text().strip().startswith('{')
+
+
+def test_fast_threshold_is_inclusive_and_float32_rounded():
+    m = RunMetrics(v_safe=2.5)
+    m.on_step(step(0, 1, speeds=(2.5, 2.4999, 2.50001)))
+    row = m.episodes[0]
+    assert (row.collisions, row.fast_collisions) == (3, 2)
+    # 0.1 is not a float32; the speed is stored as the float32 the message would carry
+    m.on_step(step(0, 2, speeds=(0.1,)))
+    assert m.collisions[-1][2] != 0.1 and math.isclose(m.collisions[-1][2], 0.1, rel_tol=1e-7)
+
+
+def test_verdict_level_by_constant_and_unknown_level():
+    m = RunMetrics()
+    m.on_verdict(2, verdict(0, True, 1.0))
+    assert m.episodes[0].interjections == 1
+    with pytest.raises(ValueError, match='unknown judge level'):
+        m.on_verdict('pilot', verdict(0, True, 1.0))
+
+
+def test_repeated_step_event_is_counted_once():
+    """The env may publish a tick again while it waits for a command; it counts once."""
+    m = RunMetrics()
+    for _ in range(2):
+        m.on_step(step(0, 1, reward=-10.0, speeds=(1.0,)))
+    m.on_step(step(0, 2, reward=-1.0))
+    assert (m.episodes[0].steps, m.episodes[0].ret, m.episodes[0].collisions) == (2, -11.0, 1)
