@@ -1,1 +1,1 @@
-"""Random, flat SARSA and HAM-style hierarchical (root, strategist, tactician) agents and their nodes."""
+"""Random, flat SARSA and HAM hierarchy (root, strategist, tactician) actors; their nodes."""

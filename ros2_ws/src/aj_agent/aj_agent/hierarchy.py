@@ -1,0 +1,206 @@
+"""Controllers for the batch runner: the executable specification of the graph protocol.
+
+:class:`HierarchicalAgent` composes root, strategist and tactician (and optional judges, one per
+level) exactly as the node graph does; :class:`FlatController` and :class:`RandomController`
+offer the same ``act`` so that the batch runner treats every actor alike. No rclpy.
+
+The per-tick protocol (docs/ARCHITECTURE.md, "Level handlers")
+==============================================================
+The env is stepped with cmd_{k-1} and returns obs_k and the step event k (tick k reports the
+transition k-1 -> k; tick 0 opens an episode with reward 0). ``act(k, episode, obs_k, step_k)``
+then runs, in this order:
+
+0. Every judge gets the step event: ``LevelJudge.on_step(step_k)`` (topic ``step`` -> judge
+   nodes), BEFORE any decision of tick k, so each judge knows whether the transitions since
+   its level's previous decision were unsafe.
+1. tactician ``observe(k, episode, obs_k, step_k)`` -> a termination or None (tactician node:
+   scan/velocity/battery stamped at tick k + ``step``; when judged, the verdict of tick k-1
+   has already been given to ``on_verdict``). The termination goes on ``tactician/status``.
+   At tick 0 it is a termination with option NO_OPTION ("none active").
+2. If step k is ``done``: strategist ``on_strategy_end(termination)`` -> the episode-end
+   hand-back (``strategist/status``), root ``on_option_end(hand-back)``; every level
+   ``end_episode()``; no command. (The judges closed the episode in step 0.)
+3. Else, if the tactician reported a termination: strategist ``on_strategy_end(termination)``
+   -> hand-back or None. On a hand-back (``strategist/status``): root ``on_option_end``, root
+   ``propose(obs_k)`` -> ``root/proposed`` -> [root judge ``decide`` -> ``root/verdict`` ->
+   root ``on_verdict``] -> ``root_option`` -> strategist ``start_option(option, k)``. Then
+   strategist ``propose(obs_k)`` -> ``strategist/proposed`` -> [strategist judge] ->
+   ``strategy`` -> tactician ``start(strategy, k)``.
+4. tactician ``propose(obs_k)`` -> ``tactician/proposed`` -> [tactician judge] -> ``cmd`` =
+   cmd_k, returned with the verdicts of this tick (root, strategist, tactician order).
+
+A level that is unjudged passes its proposal's action on unchanged (the runner remaps
+``<level>/proposed`` straight to the consumer). Each level is driven only by these inputs and its
+own generator ``component_rng(seed, '<level>')``; the judges by theirs
+(``'judge/<level>'``), so the batch runner and the node graph make the same draws.
+
+Without the battery model the root proposes EXPLORE at tick 0 of every episode (no draw) and
+never gets control back before the episode ends.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple, Union
+
+from aj_agent.agents import (FlatAgent, FlatConfig, HierarchyConfig, RandomAgent, Root,
+                             Strategist, Tactician, save_path)
+from aj_sim.seeding import component_rng
+
+LEVELS = ('tactician', 'strategist', 'root')
+
+
+def _check_judges(judges, allowed) -> Dict[str, object]:
+    judges = dict(judges or {})
+    unknown = sorted(set(judges) - set(allowed))
+    if unknown:
+        raise ValueError(f'judges: unknown level(s) {unknown}; allowed: {list(allowed)}')
+    for level, judge in judges.items():
+        if judge is None:
+            continue
+        if getattr(judge, 'level', level) != level:
+            raise ValueError(f'judges[{level!r}] is the judge of level {judge.level!r}')
+    return {level: j for level, j in judges.items() if j is not None}
+
+
+def _decide(judge, learner, proposal, verdicts: list) -> int:
+    """[judge] -> the action passed on; the learner gets the verdict (Section III.A)."""
+    if judge is None:
+        return int(proposal.action)
+    verdict = judge.decide(proposal)
+    learner.on_verdict(verdict)
+    verdicts.append(verdict)
+    return int(verdict.judged)
+
+
+class HierarchicalAgent:
+    """Root -> strategist -> tactician (HAM, Fig. 5) with optional judges per level.
+
+    ``judges`` maps 'tactician' / 'strategist' / 'root' to an ``aj_judge.level.LevelJudge``
+    (or None). ``battery``: the battery model is on (root learns, strategist hands back after
+    ``max_strategies`` strategies).
+    """
+
+    def __init__(self, configs: Optional[HierarchyConfig] = None, seed: int = 0,
+                 judges: Optional[Dict[str, object]] = None, battery: bool = False):
+        self.configs = (configs or HierarchyConfig()).validate()
+        self.seed = int(seed)
+        self.battery = bool(battery)
+        c = self.configs
+        self.tactician = Tactician(c.tactician, component_rng(seed, 'tactician'),
+                                   report_gamma=c.strategist.sarsa.gamma)
+        self.strategist = Strategist(c.strategist, component_rng(seed, 'strategist'),
+                                     battery=self.battery)
+        self.root = Root(c.root, component_rng(seed, 'root'), battery=self.battery)
+        self.judges = _check_judges(judges, LEVELS)
+        self._judge_list = [self.judges[level] for level in LEVELS if level in self.judges]
+        #: Terminations / hand-backs of the last tick (for recorders and tests).
+        self.last_termination = None
+        self.last_handback = None
+
+    @property
+    def learners(self) -> Dict[str, object]:
+        return {'tactician': self.tactician, 'strategist': self.strategist, 'root': self.root}
+
+    def act(self, tick: int, episode: int, obs, step) -> Tuple[Optional[int], List[object]]:
+        """One tick of the protocol (module docstring); returns (cmd_k or None, verdicts)."""
+        for judge in self._judge_list:  # 0. step events before any decision of tick k
+            judge.on_step(step)
+        verdicts: List[object] = []
+        termination = self.tactician.observe(tick, episode, obs, step)  # 1.
+        self.last_termination = termination
+        self.last_handback = None
+        if step.done:  # 2.
+            if termination is not None:
+                handback = self.strategist.on_strategy_end(termination)
+                self.last_handback = handback
+                if handback is not None:
+                    self.root.on_option_end(handback)
+            self.end_episode()
+            return None, verdicts
+        if termination is not None:  # 3.
+            handback = self.strategist.on_strategy_end(termination)
+            self.last_handback = handback
+            if handback is not None:
+                self.root.on_option_end(handback)
+                option = _decide(self.judges.get('root'), self.root,
+                                 self.root.propose(obs, tick, episode), verdicts)
+                self.strategist.start_option(option, tick)
+            strategy = _decide(self.judges.get('strategist'), self.strategist,
+                               self.strategist.propose(obs, tick, episode), verdicts)
+            self.tactician.start(strategy, tick)
+        command = _decide(self.judges.get('tactician'), self.tactician,  # 4.
+                          self.tactician.propose(obs, tick, episode), verdicts)
+        return command, verdicts
+
+    def end_episode(self, *args, **kwargs) -> None:
+        """Reset the per-episode state of every level (tables and judge tables persist)."""
+        self.tactician.end_episode()
+        self.strategist.end_episode()
+        self.root.end_episode()
+
+    def set_greedy(self, flag: bool) -> None:
+        """Greedy evaluation: epsilon 0 and no learning at every level."""
+        for learner in self.learners.values():
+            learner.set_greedy(flag)
+
+    def save(self, directory: Union[str, Path]) -> None:
+        """Write ``q_tactician.npz``, ``q_strategist.npz``, ``q_root.npz`` into directory."""
+        Path(directory).mkdir(parents=True, exist_ok=True)
+        for level, learner in self.learners.items():
+            learner.save(save_path(directory, level))
+
+    def load(self, directory: Union[str, Path]) -> None:
+        for level, learner in self.learners.items():
+            learner.load(save_path(directory, level))
+
+
+class _PrimitiveController:
+    """Shared act() of the one-level actors (flat, random) with an optional tactician judge."""
+
+    def __init__(self, agent, judge=None):
+        self.agent = agent
+        self.judges = _check_judges({'tactician': judge}, ('tactician',))
+        self.judge = self.judges.get('tactician')
+
+    def act(self, tick: int, episode: int, obs, step) -> Tuple[Optional[int], List[object]]:
+        if self.judge is not None:
+            self.judge.on_step(step)
+        verdicts: List[object] = []
+        self.agent.observe(tick, episode, obs, step)
+        if step.done:
+            self.agent.end_episode()
+            return None, verdicts
+        command = _decide(self.judge, self.agent, self.agent.propose(obs, tick, episode),
+                          verdicts)
+        return command, verdicts
+
+    def end_episode(self, *args, **kwargs) -> None:
+        self.agent.end_episode()
+
+
+class FlatController(_PrimitiveController):
+    """Flat SARSA (Section V.B) with the controller interface; generator 'flat'."""
+
+    def __init__(self, config: Optional[FlatConfig] = None, seed: int = 0, judge=None):
+        super().__init__(FlatAgent(config or FlatConfig(), component_rng(seed, 'flat')), judge)
+
+    def set_greedy(self, flag: bool) -> None:
+        self.agent.set_greedy(flag)
+
+    def save(self, directory) -> None:
+        Path(directory).mkdir(parents=True, exist_ok=True)
+        self.agent.save(save_path(directory, 'flat'))
+
+    def load(self, directory) -> None:
+        self.agent.load(save_path(directory, 'flat'))
+
+
+class RandomController(_PrimitiveController):
+    """Uniform random primitive actions (Section V.A); generator 'random'."""
+
+    def __init__(self, seed: int = 0, judge=None):
+        super().__init__(RandomAgent(component_rng(seed, 'random')), judge)
+
+    def set_greedy(self, flag: bool) -> None:
+        pass

@@ -1,0 +1,292 @@
+"""Tactician / strategist / root handlers and the HierarchicalAgent protocol, on fakes."""
+
+import numpy as np
+import pytest
+
+from agent_fakes import BoxEnv, Obs, Step, run_episodes
+from aj_agent.agents import (EXPLORE, LEVEL_STRATEGIST, LEVEL_TACTICIAN, RECHARGE_OPTION,
+                             REASON_EPISODE_END, REASON_HANDBACK, REASON_NONE,
+                             REASON_STEP_CAP, REASON_SUBGOAL, FlatAgent, FlatConfig,
+                             HierarchyConfig, Root, RootConfig, Strategist, StrategistConfig,
+                             Tactician, TacticianConfig, Termination, recharge_action)
+from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
+from aj_agent.sarsa import SarsaConfig
+from aj_judge.judge import JudgeConfig, Verdict
+from aj_judge.level import LevelJudge
+from aj_sim.directions import DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP
+
+FAR = Obs((5.0, 5.0, 5.0, 5.0), (0.0, 0.0))
+
+
+def tactician(**kw):
+    cfg = TacticianConfig(sarsa=SarsaConfig(alpha=0.2, gamma=0.9, epsilon=0.05), **kw)
+    return Tactician(cfg, np.random.default_rng(0), report_gamma=0.9)
+
+
+def started(t, strategy=UP, obs=FAR):
+    first = t.observe(0, 0, obs, Step(0))
+    assert (first.option, first.reason, first.level) == (NO_OPTION, REASON_NONE,
+                                                          LEVEL_TACTICIAN)
+    t.start(strategy, 0)
+    return t.propose(obs, 0, 0)
+
+
+def test_strategy_subgoal_needs_critical_range_in_its_direction_and_low_speed():
+    t = tactician()
+    p = started(t, UP)
+    assert p.option == UP and p.state_key == 'S0|F,F,F,F|0,0' and p.action in range(4)
+    # Critical to the right, but the strategy is UP: go on.
+    assert t.observe(1, 0, Obs((5.0, 0.2, 5.0, 5.0), (0.0, 0.0)), Step(1, reward=-1)) is None
+    t.propose(FAR, 1, 0)
+    # Critical above but speed 0.3 m/s is not below the 0.3 threshold.
+    assert t.observe(2, 0, Obs((0.2, 5, 5, 5), (0.0, 0.3)), Step(2, reward=-1)) is None
+    t.propose(FAR, 2, 0)
+    # 0.5 m is Close, not Critical.
+    assert t.observe(3, 0, Obs((0.5, 5, 5, 5), (0.0, 0.0)), Step(3, reward=-1)) is None
+    t.propose(FAR, 3, 0)
+    end = t.observe(4, 0, Obs((0.49, 5, 5, 5), (0.2, -0.2)), Step(4, reward=-10))
+    assert end.reason == REASON_SUBGOAL and end.option == UP and end.duration == 4
+    assert end.discounted_reward == pytest.approx(-1 - 0.9 - 0.81 - 0.729 * 10)
+    assert t.strategy == NO_OPTION
+
+
+def test_three_step_option_reports_discounted_reward_and_strategist_smdp_update():
+    t = tactician()
+    strategist = Strategist(StrategistConfig(sarsa=SarsaConfig(alpha=0.5, gamma=0.9)),
+                            np.random.default_rng(1))
+    first = t.observe(0, 0, FAR, Step(0))
+    assert strategist.on_strategy_end(first).reason == REASON_NONE
+    strategist.start_option(EXPLORE, 0)
+    choice = strategist.propose(FAR, 0, 0)
+    s_a = strategist.discretiser.index(FAR, NO_OPTION)
+    t.start(choice.action, 0)
+    wall = Obs((0.1, 0.1, 0.1, 0.1), (0.0, 0.0))  # critical in every direction, stationary
+    rewards = [-1.0, -10.0, -1.0]
+    for k, r in enumerate(rewards, start=1):
+        t.propose(FAR, k - 1, 0) if k > 1 else None
+        end = t.observe(k, 0, wall if k == 3 else FAR, Step(k, reward=r))
+    assert end is not None and end.duration == 3 and end.reason == REASON_SUBGOAL
+    assert end.discounted_reward == pytest.approx(-10.81)
+    assert strategist.on_strategy_end(end) is None  # no battery model: no hand-back
+    strategist.table.q[strategist.discretiser.index(wall, choice.action)] = 4.0
+    nxt = strategist.propose(wall, 3, 0)
+    # Q(s, o) = 0 + 0.5 * (-10.81 + 0.9 ** 3 * 4.0 - 0) = -3.947
+    assert strategist.table.q[s_a, choice.action] == pytest.approx(-3.947)
+    assert nxt.state_key.startswith(f'P{choice.action}|')
+
+
+def test_step_cap_and_episode_end():
+    t = tactician(step_cap=30)
+    started(t, RIGHT)
+    for k in range(1, 30):
+        assert t.observe(k, 0, FAR, Step(k, reward=-1)) is None
+        t.propose(FAR, k, 0)
+    end = t.observe(30, 0, FAR, Step(30, reward=-1))
+    assert (end.reason, end.duration, end.option) == (REASON_STEP_CAP, 30, RIGHT)
+    t.start(LEFT, 30)
+    t.propose(FAR, 30, 0)
+    end = t.observe(31, 0, FAR, Step(31, reward=0.0, done=True, goal_reached=True))
+    assert (end.reason, end.duration, end.option) == (REASON_EPISODE_END, 1, LEFT)
+
+
+def test_tactician_sarsa_and_half_reward_for_the_overruled_proposal():
+    t = tactician()
+    p0 = started(t, UP)
+    s0 = t.discretiser.index(FAR)
+    backup = (p0.action + 2) % 4
+    t.on_verdict(Verdict(p0.action, backup, True, 0.95, p0.state_key, True, 1))
+    mid = Obs((3.0, 5.0, 5.0, 5.0), (0.0, 0.6))
+    s1 = t.discretiser.index(mid)
+    assert t.observe(1, 0, mid, Step(1, reward=-1.0)) is None
+    t.tables[UP].q[s1] = 1.0  # every next action has Q = 1
+    p1 = t.propose(mid, 1, 0)
+    q = t.tables[UP].q
+    assert q[s0, backup] == pytest.approx(0.2 * (-1.0 + 0.9 * 1.0))       # executed: r
+    assert q[s0, p0.action] == pytest.approx(0.2 * (-0.5 + 0.9 * 1.0))    # proposed: 0.5 r
+    assert t.last_verdict.judged == backup
+    # Subgoal at tick 2: terminal, plain update of the unjudged action.
+    end = t.observe(2, 0, Obs((0.2, 5, 5, 5), (0.0, 0.0)), Step(2, reward=-10.0))
+    assert end.reason == REASON_SUBGOAL
+    assert q[s1, p1.action] == pytest.approx(1.0 + 0.2 * (-10.0 - 1.0))
+    with pytest.raises(ValueError, match='verdict'):
+        t2 = tactician()
+        p = started(t2, UP)
+        t2.on_verdict(Verdict((p.action + 1) % 4, 0, False, 0.5, '', True, 0))
+
+
+def explore_strategist(battery=True, max_strategies=5):
+    s = Strategist(StrategistConfig(sarsa=SarsaConfig(0.5, 0.9), max_strategies=max_strategies),
+                   np.random.default_rng(2), battery=battery)
+    back = s.on_strategy_end(Termination(LEVEL_TACTICIAN, NO_OPTION, 0, 0))
+    assert (back.level, back.option, back.reason) == (LEVEL_STRATEGIST, NO_OPTION, REASON_NONE)
+    s.start_option(EXPLORE, 0)
+    return s
+
+
+def test_five_strategy_hand_back_with_the_battery_model():
+    s = explore_strategist(battery=True)
+    durations, rewards, tick = (2, 3, 1, 4, 2), (-2.0, -3.0, -1.0, -4.0, -2.0), 0
+    for i, (d, r) in enumerate(zip(durations, rewards)):
+        o = s.propose(FAR, tick, 0).action
+        tick += d
+        back = s.on_strategy_end(Termination(LEVEL_TACTICIAN, o, tick, 0, '', True,
+                                             REASON_SUBGOAL, d, r))
+        assert (back is None) == (i < 4)
+    assert (back.option, back.reason, back.duration, back.tick) == (EXPLORE, REASON_HANDBACK,
+                                                                    12, 12)
+    # -2 + 0.9^2 * -3 + 0.9^5 * -1 + 0.9^6 * -4 + 0.9^10 * -2
+    assert back.discounted_reward == pytest.approx(-7.8436108802)
+
+
+def test_without_battery_the_strategist_never_hands_back():
+    s = explore_strategist(battery=False)
+    for k in range(1, 40):
+        o = s.propose(FAR, k - 1, 0).action
+        assert s.on_strategy_end(Termination(LEVEL_TACTICIAN, o, k, 0, '', True,
+                                             REASON_SUBGOAL, 1, -1.0)) is None
+    o = s.propose(FAR, 40, 0).action
+    back = s.on_strategy_end(Termination(LEVEL_TACTICIAN, o, 41, 0, '', True,
+                                         REASON_EPISODE_END, 1, 0.0))
+    assert back.reason == REASON_EPISODE_END
+
+
+def test_recharge_option_runs_the_recharge_strategy_until_it_ends():
+    s = explore_strategist(battery=True)
+    s.start_option(RECHARGE_OPTION, 0)
+    assert s.propose(FAR, 0, 0).action == RECHARGE
+    back = s.on_strategy_end(Termination(LEVEL_TACTICIAN, RECHARGE, 50, 0, '', True,
+                                         REASON_SUBGOAL, 50, -50.0))
+    assert (back.option, back.reason, back.duration) == (RECHARGE_OPTION, REASON_SUBGOAL, 50)
+    t = tactician(full_battery=99.0)
+    started(t, RECHARGE, Obs(battery=50.0))
+    assert t.observe(1, 0, Obs(battery=98.9), Step(1, reward=-1)) is None
+    t.propose(Obs(battery=98.9), 1, 0)
+    assert t.observe(2, 0, Obs(battery=99.0), Step(2, reward=-1)).reason == REASON_SUBGOAL
+
+
+def test_recharge_policy_thrusts_toward_the_point_and_brakes():
+    assert recharge_action(Obs(recharge=(8.0, 2.0))) == RIGHT
+    assert recharge_action(Obs(recharge=(-1.0, -9.0))) == DOWN
+    # Close to the point, moving fast toward it: brake.
+    assert recharge_action(Obs(velocity=(1.8, 0.0), recharge=(1.0, 0.0))) == LEFT
+    # A wall right ahead: thrust away from it.
+    assert recharge_action(Obs(ranges=(5.0, 0.3, 5.0, 5.0), recharge=(8.0, 0.0))) == LEFT
+
+
+def test_root_learns_only_with_the_battery_model():
+    cfg = RootConfig(sarsa=SarsaConfig(0.5, 0.9))
+    rng = np.random.default_rng(5)
+    off = Root(cfg, rng, battery=False)
+    state = rng.bit_generator.state
+    assert all(off.propose(Obs(battery=15.0), k, 0).action == EXPLORE for k in range(20))
+    assert rng.bit_generator.state == state and not off.table.q.any()
+    on = Root(cfg, np.random.default_rng(5), battery=True)
+    on.on_option_end(Termination(LEVEL_STRATEGIST, NO_OPTION, 0, 0))
+    low = Obs(battery=20.0, recharge=(1.0, 1.0))
+    first = on.propose(low, 0, 0)
+    on.on_option_end(Termination(LEVEL_STRATEGIST, first.action, 7, 0, '', True,
+                                 REASON_HANDBACK, 7, -6.0))
+    on.table.q[on.discretiser.index(low)] = 2.0
+    on.propose(low, 7, 0)
+    assert on.table.q[on.discretiser.index(low), first.action] == pytest.approx(
+        2.0 + 0.5 * (-6.0 + 0.9 ** 7 * 2.0 - 2.0))
+
+
+class RecordingJudge:
+    """Passes proposals through, logging the order of on_step / decide calls."""
+
+    def __init__(self, level, log):
+        self.level, self.log = level, log
+
+    def on_step(self, step):
+        self.log.append(('step', self.level, step.tick))
+
+    def decide(self, p):
+        self.log.append(('decide', self.level, p.tick))
+        return Verdict(p.action, p.action, False, 0.5, p.state_key, True, 0, p.tick, p.episode,
+                       self.level)
+
+
+def test_protocol_order_judges_see_the_step_before_any_decision():
+    log = []
+    judges = {lv: RecordingJudge(lv, log) for lv in ('tactician', 'strategist', 'root')}
+    agent = HierarchicalAgent(HierarchyConfig(), seed=3, judges=judges, battery=False)
+    command, verdicts = agent.act(0, 0, FAR, Step(0))
+    assert command in range(4)
+    assert [v.level for v in verdicts] == ['root', 'strategist', 'tactician']
+    assert log == [('step', 'tactician', 0), ('step', 'strategist', 0), ('step', 'root', 0),
+                   ('decide', 'root', 0), ('decide', 'strategist', 0),
+                   ('decide', 'tactician', 0)]
+    log.clear()
+    agent.act(1, 0, FAR, Step(1, reward=-1))
+    assert log == [('step', 'tactician', 1), ('step', 'strategist', 1), ('step', 'root', 1),
+                   ('decide', 'tactician', 1)]
+    log.clear()
+    assert agent.act(2, 0, FAR, Step(2, reward=0.0, done=True, goal_reached=True)) == (None,
+                                                                                        [])
+    assert [e[0] for e in log] == ['step'] * 3
+    assert agent.last_handback.reason == REASON_EPISODE_END
+
+
+def test_same_seed_same_run_and_judged_runs_work_end_to_end():
+    def run(seed, judged, battery):
+        judges = None
+        if judged:
+            judges = {'tactician': LevelJudge.for_level('tactician', JudgeConfig(), seed),
+                      'root': LevelJudge.for_level('root', JudgeConfig(), seed)}
+        agent = HierarchicalAgent(HierarchyConfig(), seed=seed, judges=judges, battery=battery)
+        env = BoxEnv(battery=battery)
+        return run_episodes(agent, env, 4), agent
+
+    a, agent = run(11, True, True)
+    b, _ = run(11, True, True)
+    c, _ = run(12, True, True)
+    assert a == b and a != c
+    assert agent.tactician.tables[UP].q.any() and agent.root.table.q.any()
+    d, _ = run(11, False, False)
+    assert len(d) == 4
+
+
+def test_flat_and_random_controllers_run_and_flat_learns_from_judged_actions():
+    judge = LevelJudge.for_level('tactician', JudgeConfig(), 4, backup='constant',
+                                 backup_action=DOWN)
+    flat = FlatController(FlatConfig(), seed=4, judge=judge)
+    results = run_episodes(flat, BoxEnv(), 3)
+    assert len(results) == 3 and flat.agent.table.q.any()
+    assert judge.judge.total_interjections > 0
+    rnd = RandomController(seed=4)
+    assert run_episodes(rnd, BoxEnv(max_steps=50), 2) == run_episodes(
+        RandomController(seed=4), BoxEnv(max_steps=50), 2)
+
+
+def test_flat_agent_terminal_and_truncated_updates():
+    agent = FlatAgent(FlatConfig(sarsa=SarsaConfig(0.5, 0.9)), np.random.default_rng(0))
+    agent.observe(0, 0, FAR, Step(0))
+    p = agent.propose(FAR, 0, 0)
+    s = agent.discretiser.index(FAR)
+    agent.table.q[agent.discretiser.index(Obs((5, 5, 5, 0.1)))] = 3.0
+    agent.observe(1, 0, Obs((5, 5, 5, 0.1)), Step(1, reward=-1.0, done=True, truncated=True))
+    assert agent.table.q[s, p.action] == pytest.approx(0.5 * (-1.0 + 0.9 * 3.0))
+
+
+def test_save_load_all_levels(tmp_path):
+    agent = HierarchicalAgent(HierarchyConfig(), seed=8, battery=True)
+    run_episodes(agent, BoxEnv(battery=True), 2)
+    agent.save(tmp_path)
+    other = HierarchicalAgent(HierarchyConfig(), seed=9, battery=True)
+    other.load(tmp_path)
+    for level, learner in agent.learners.items():
+        mine = other.learners[level]
+        tables = getattr(learner, 'tables', None) or (learner.table,)
+        theirs = getattr(mine, 'tables', None) or (mine.table,)
+        for x, y in zip(tables, theirs):
+            assert np.array_equal(x.q, y.q)
+    wrong = HierarchicalAgent(HierarchyConfig(tactician=TacticianConfig(
+        range_thresholds=(0.4, 2.0))), seed=9)
+    with pytest.raises(ValueError, match='discretiser'):
+        wrong.load(tmp_path)
+
+
+def test_hierarchy_config_requires_shared_option_gamma():
+    with pytest.raises(ValueError, match='gamma'):
+        HierarchyConfig(root=RootConfig(sarsa=SarsaConfig(gamma=0.5))).validate()
