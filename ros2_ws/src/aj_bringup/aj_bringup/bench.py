@@ -1,0 +1,83 @@
+"""`aj bench [env|agents|graph]`: throughput figures, printed, never asserted.
+
+Every figure is measured `repeats` times and printed as min and median (these machines are
+noisy). Where a baseline exists it is measured in the same run and the ratio is printed:
+
+- env: command intervals per second of the env core (substep and exact integrators).
+- agents: primitive steps per second per core of each preset in-process (one process = one core).
+- graph: lockstep command ticks per second of the node graph with the recorder on, and the ratio
+  to the in-process runner on the same run (same preset, seed, episodes).
+"""
+
+import io
+import os
+import statistics
+import tempfile
+import time
+
+from aj_bringup.presets import RunSpec
+
+AGENT_PRESETS = ('random', 'flat', 'hrl', 'shrl', 'shrl-battery')
+
+
+def _summary(values: list) -> str:
+    return f'min {min(values):,.0f}  median {statistics.median(values):,.0f}'
+
+
+def bench_agents(repeats: int, episodes: int = 5) -> dict:
+    """Primitive steps per second of each preset, in-process."""
+    from aj_bringup.batch import timed_batch
+    results = {}
+    for preset in AGENT_PRESETS:
+        rates = []
+        for k in range(repeats):
+            spec = RunSpec(preset=preset, episodes=episodes, seed=1 + k, max_steps=2000)
+            _, steps, seconds = timed_batch(spec)
+            rates.append(steps / seconds)
+        results[preset] = rates
+        print(f'agents  {preset:<13} steps/s per core: {_summary(rates)}  '
+              f'({repeats} runs of {episodes} episodes)', flush=True)
+    return results
+
+
+def bench_env(repeats: int) -> None:
+    from aj_sim.bench import bench_env as core_bench
+    core_bench(repeats=repeats)
+
+
+def bench_graph(repeats: int, preset: str = 'shrl', episodes: int = 2) -> None:
+    """Lockstep ticks/s of the graph (recorder on) against the in-process runner."""
+    from aj_bringup.batch import timed_batch
+    from aj_bringup.graph import run_graph
+    graph_rates, batch_rates, ratios = [], [], []
+    for k in range(repeats):
+        spec = RunSpec(preset=preset, episodes=episodes, seed=1 + k, max_steps=1000)
+        _, steps, batch_seconds = timed_batch(spec)
+        with tempfile.TemporaryDirectory(prefix='aj-bench-') as tmp:
+            start = time.perf_counter()
+            status = run_graph(spec, out=os.path.join(tmp, 'run'), record=True, report=False,
+                               stream=io.StringIO())
+            graph_seconds = time.perf_counter() - start
+        if status != 0:
+            raise RuntimeError(f'graph run {k + 1} failed with status {status}')
+        graph_rates.append(steps / graph_seconds)
+        batch_rates.append(steps / batch_seconds)
+        ratios.append(graph_rates[-1] / batch_rates[-1])
+    print(f'graph   {preset} lockstep ticks/s (recorder on, incl. start-up): '
+          f'{_summary(graph_rates)}', flush=True)
+    print(f'batch   {preset} in-process ticks/s, same runs: {_summary(batch_rates)}', flush=True)
+    print(f'ratio   graph / in-process: min {min(ratios):.4f}  median '
+          f'{statistics.median(ratios):.4f}  (target: graph >= 200 ticks/s)', flush=True)
+
+
+def run_bench(what: str = 'all', repeats: int = 5) -> int:
+    if what in ('all', 'env'):
+        bench_env(repeats)
+    if what in ('all', 'agents'):
+        bench_agents(repeats)
+    if what in ('all', 'graph'):
+        bench_graph(min(repeats, 3))
+    return 0
+
+
+

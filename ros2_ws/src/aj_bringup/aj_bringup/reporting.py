@@ -1,0 +1,105 @@
+"""`aj report PATH`: tables and figures of a bag, a run folder or an experiment folder.
+
+A bag is first turned into a run folder by feeding its step events and verdicts to the same
+`RunMetrics` that the runners use, so `aj report BAG` gives the numbers the run itself counted.
+"""
+
+import json
+import os
+import sys
+
+from aj_bringup.metrics import RunMetrics
+
+
+def is_bag(path: str) -> bool:
+    return os.path.isdir(path) and (
+        os.path.isfile(os.path.join(path, 'metadata.yaml'))
+        or any(name.endswith('.mcap') for name in os.listdir(path)))
+
+
+def is_run(path: str) -> bool:
+    return os.path.isfile(os.path.join(path, 'episodes.csv'))
+
+
+def is_experiment(path: str) -> bool:
+    return os.path.isfile(os.path.join(path, 'experiment.json'))
+
+
+def bag_metrics(bag: str) -> RunMetrics:
+    """Count a recorded run from its bag: `step` events and every level's verdicts."""
+    from aj_bringup.bag import read_bag
+    metrics = RunMetrics()
+    for topic, msgtype, _, msg in read_bag(bag):
+        if msgtype == 'aj_msgs/msg/StepEvent' and topic.endswith('/step'):
+            metrics.on_step(msg)
+        elif msgtype == 'aj_msgs/msg/JudgeVerdict':
+            metrics.on_verdict(int(msg.level), msg)
+    return metrics
+
+
+def report_bag(bag: str, out: str | None = None, stream=sys.stdout) -> list:
+    bag = os.path.normpath(bag)
+    out = out or bag + '_report'
+    metrics = bag_metrics(bag)
+    if not metrics.finished():
+        raise ValueError(f'{bag}: no finished episode in the bag')
+    paths = metrics.write(out, meta={'source': 'bag', 'bag': os.path.abspath(bag)})
+    return paths + report_run(out, stream=stream)
+
+
+def report_run(run_dir: str, out: str | None = None, stream=sys.stdout) -> list:
+    """Write summary.md and the figures of one run folder; print the summary."""
+    from aj_bringup.report import write_run_report
+    paths = write_run_report(run_dir, out)
+    summary = [p for p in paths if str(p).endswith('summary.md')]
+    if summary:
+        with open(summary[0]) as f:
+            stream.write(f.read())
+    return [str(p) for p in paths]
+
+
+def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout) -> list:
+    """Write REPORT.md and the figures of an experiment folder (a preset or a study)."""
+    from aj_bringup.report import findings, write_experiment_report
+    if target is None:
+        with open(os.path.join(exp_dir, 'experiment.json')) as f:
+            target = json.load(f)['target']
+    from aj_bringup.experiment import STUDIES
+    paths = []
+    if target == 'all':
+        for study in ('table2', 'table3', 'battery'):
+            paths += [str(p) for p in write_experiment_report(os.path.join(exp_dir, study),
+                                                              study, setting_notes())]
+    else:
+        paths += [str(p) for p in write_experiment_report(exp_dir, target, setting_notes())]
+    if target in STUDIES:
+        for finding in findings(exp_dir):
+            stream.write(f'{"PASS" if finding.holds else "FAIL"}  {finding.name}: '
+                         f'{finding.detail}\n')
+    for path in paths:
+        stream.write(f'  {path}\n')
+    return paths
+
+
+def setting_notes() -> str:
+    """How our setting differs from the paper's (for the REPORT.md section on it)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, 'setting_notes.md')
+    with open(path) as f:
+        return f.read()
+
+
+def report_path(path: str, out: str | None = None, stream=sys.stdout) -> int:
+    """Dispatch `aj report PATH` on what PATH is."""
+    if is_bag(path):
+        paths = report_bag(path, out, stream)
+    elif is_run(path):
+        paths = report_run(path, out, stream)
+    elif is_experiment(path):
+        paths = report_experiment(path, stream=stream)
+    else:
+        raise ValueError(f'{path}: not a bag (metadata.yaml / .mcap), a run folder '
+                         f'(episodes.csv) or an experiment folder (experiment.json)')
+    for p in paths:
+        stream.write(f'wrote {p}\n')
+    return 0

@@ -1,0 +1,44 @@
+"""Issue 6: a lockstep graph run and an in-process run of the same spec write the same files.
+
+The graph runs as real processes over DDS (loopback, a domain of this test's own); the
+in-process run uses the same agent, judge and env classes without DDS. episodes.csv,
+collisions.csv and judge.csv must be byte-identical.
+"""
+
+import filecmp
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def aj(*args, timeout=600):
+    return subprocess.run([sys.executable, '-m', 'aj_bringup.cli', *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize('preset', ['flat', 'shrl'])
+def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
+    common = ['--episodes', '3', '--seed', '7', '--max-steps', '400']
+    graph = aj('run', preset, *common, '--out', str(tmp_path / 'graph'))
+    assert graph.returncode == 0, graph.stdout + graph.stderr
+    batch = aj('experiment', preset, *common, '--trials', '1', '--workers', '1',
+               '--out', str(tmp_path / 'batch'))
+    assert batch.returncode == 0, batch.stdout + batch.stderr
+    for name in ('episodes.csv', 'collisions.csv', 'judge.csv'):
+        a, b = tmp_path / 'graph' / name, tmp_path / 'batch' / 'trial_1' / name
+        assert filecmp.cmp(a, b, shallow=False), f'{name} differs:\n{a.read_text()}\n' \
+                                                 f'---\n{b.read_text()}'
+    rows = (tmp_path / 'graph' / 'episodes.csv').read_text().splitlines()
+    assert len(rows) == 4  # header + 3 episodes
+    if preset == 'shrl':
+        assert (tmp_path / 'graph' / 'judge.csv').read_text().count('tactician') == 3
+    # the bag of the graph run reports the same episodes
+    report = aj('report', str(tmp_path / 'graph' / 'bag'), '--out', str(tmp_path / 'from_bag'))
+    assert report.returncode == 0, report.stdout + report.stderr
+    assert filecmp.cmp(tmp_path / 'graph' / 'episodes.csv',
+                       tmp_path / 'from_bag' / 'episodes.csv', shallow=False)
