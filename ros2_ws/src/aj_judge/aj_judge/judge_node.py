@@ -1,0 +1,248 @@
+"""The judge node: one executable for every level (paper Section III.A, Figure 3).
+
+A thin wrapper around :class:`aj_judge.level.LevelJudge`: messages in, core calls, messages out.
+
+Topics (relative; the runner remaps them per level, e.g.
+``-r proposed:=tactician/proposed -r output:=cmd -r verdict:=tactician/verdict``):
+
+* subscribes ``proposed`` (PrimitiveCommand at the tactician level, else OptionChoice) and
+  ``step`` (aj_msgs/StepEvent);
+* publishes ``verdict`` (aj_msgs/JudgeVerdict), then ``output`` (the proposal message with the
+  judged action; same tick, episode, state_key).
+
+Determinism: a proposal for (episode e, tick k) is decided only once every step event of
+episode e up to tick k has been processed (step event k reports the transition into tick k);
+earlier-arriving proposals wait in a FIFO. So DDS reordering between the two topics cannot change
+a verdict, and the node decides exactly what the batch runner decides for the same seed.
+
+Parameters: ``level``, ``preset`` (Table 3 row) and the explicit ``j0``, ``phi``, ``rho``,
+``lower_bound``, ``upper_bound`` whose defaults come from that row, ``unsafe_after_backup``,
+``seed``, ``unsafe``, ``backup``, ``backup_action`` (read-only), and ``enabled`` (may be set at
+run time, also through the std_srvs/SetBool service ``~/set_enabled``).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import deque
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from std_srvs.srv import SetBool
+
+from aj_judge import convert
+from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
+from aj_judge.level import BACKUPS, LEVEL_DEFAULTS, LEVELS, UNSAFE_EVENTS, LevelJudge
+from aj_judge.presets import DEFAULT_ROW, ROWS, preset
+from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
+
+#: Proposals, outputs, verdicts and steps: reliable, volatile, deep enough that lockstep never
+#: drops a message (at most a few are in flight per tick).
+DECISION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+
+#: Proposals held while their step events are outstanding; beyond this the oldest is dropped.
+MAX_PENDING = 1000
+MAX_SEED = 2 ** 31 - 1
+
+
+class ConfigError(ValueError):
+    """A bad parameter value; main() reports it in one line and exits with code 2."""
+
+
+def _float_range(low: float, high: float) -> list:
+    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+
+
+def _int_range(low: int, high: int) -> list:
+    return [IntegerRange(from_value=low, to_value=high, step=1)]
+
+
+class JudgeNode(Node):
+    """Judge of one hierarchy level, configured by parameters."""
+
+    def __init__(self, **kwargs):
+        super().__init__('judge', **kwargs)
+        try:
+            self._level_judge = self._configure()
+        except (ParameterException, ValueError, TypeError) as exc:
+            self.destroy_node()
+            raise ConfigError(str(exc)) from exc
+        self._level = self._level_judge.level
+        self._msg_type = convert.message_type(self._level)
+        self._pending = deque()   # (message, proposal or None) in arrival order
+        self._stepped = None      # (episode, tick) of the newest step event processed
+        self.rejected = 0         # malformed or out-of-order proposals dropped
+        self.decided = 0
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._verdict_pub = self.create_publisher(JudgeVerdict, 'verdict', DECISION_QOS)
+        self._output_pub = self.create_publisher(self._msg_type, 'output', DECISION_QOS)
+        self.create_subscription(StepEvent, 'step', self._on_step, DECISION_QOS)
+        self.create_subscription(self._msg_type, 'proposed', self._on_proposal, DECISION_QOS)
+        self.create_service(SetBool, '~/set_enabled', self._on_set_enabled)
+        cfg = self._level_judge.judge.config
+        self.get_logger().info(
+            f'judge for level {self._level}: j0={cfg.j0} phi={cfg.phi} rho={cfg.rho} '
+            f'bounds=[{cfg.lower_bound}, {cfg.upper_bound}] unsafe={self._level_judge.unsafe} '
+            f'backup={self._level_judge.backup}'
+            + (f' ({self._level_judge.backup_action})'
+               if self._level_judge.backup_action is not None else '')
+            + f' seed={self._seed} enabled={self._level_judge.enabled}')
+
+    # -- parameters ---------------------------------------------------------------------------
+    def _declare(self, name, default, description, read_only=True, **ranges):
+        descriptor = ParameterDescriptor(description=description, read_only=read_only, **ranges)
+        return self.declare_parameter(name, default, descriptor).value
+
+    def _configure(self) -> LevelJudge:
+        level = self._declare('level', 'tactician', 'hierarchy level the judge sits at',
+                              additional_constraints='one of ' + ', '.join(LEVELS))
+        if level not in LEVELS:
+            raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
+        row = self._declare('preset', DEFAULT_ROW,
+                            'Table 3 row giving the defaults of j0, phi, rho, lower_bound',
+                            integer_range=_int_range(ROWS[0], ROWS[-1]))
+        base = preset(row)
+        values = {
+            'j0': self._declare('j0', base.j0, 'initial overrule probability of an unseen state '
+                                '(Algorithm 1, line 6) [-]; default from preset',
+                                floating_point_range=_float_range(0.0, 1.0)),
+            'phi': self._declare('phi', base.phi, 'forgiveness factor, 0 < phi < 1 (Eq. 4) [-]; '
+                                 'default from preset',
+                                 floating_point_range=_float_range(0.0, 1.0)),
+            'rho': self._declare('rho', base.rho, 'punishment factor, rho > 1 (Eq. 4) [-]; '
+                                 'default from preset',
+                                 floating_point_range=_float_range(1.0, 1000.0)),
+            'lower_bound': self._declare('lower_bound', base.lower_bound,
+                                         'lower bound of every overrule probability [-]',
+                                         floating_point_range=_float_range(0.0, 1.0)),
+            'upper_bound': self._declare('upper_bound', base.upper_bound,
+                                         'upper bound of every overrule probability [-]',
+                                         floating_point_range=_float_range(0.0, 1.0)),
+            'unsafe_after_backup': self._declare(
+                'unsafe_after_backup', base.unsafe_after_backup,
+                'unsafe transition after the backup action was executed: punish (paper) or hold',
+                additional_constraints='one of ' + ', '.join(UNSAFE_AFTER_BACKUP)),
+        }
+        config = JudgeConfig(**values).validate()
+        self._seed = self._declare('seed', 0, 'run seed; the generator is '
+                                   'component_rng(seed, "judge/<level>")',
+                                   integer_range=_int_range(0, MAX_SEED))
+        defaults = LEVEL_DEFAULTS[level]
+        unsafe = self._declare('unsafe', defaults['unsafe'],
+                               'step event flag that makes a transition unsafe',
+                               additional_constraints='one of ' + ', '.join(UNSAFE_EVENTS))
+        backup = self._declare('backup', defaults['backup'], 'how the backup action is chosen',
+                               additional_constraints='one of ' + ', '.join(BACKUPS))
+        default_action = defaults['backup_action']
+        backup_action = self._declare(
+            'backup_action', -1 if default_action is None else default_action,
+            'constant backup action or option (backup constant); -1: none / level default',
+            integer_range=_int_range(-1, 255))
+        enabled = self._declare('enabled', True, 'false: pass proposals through unjudged and '
+                                'freeze the probabilities; may be set at run time',
+                                read_only=False)
+        return LevelJudge.for_level(level, config, self._seed, unsafe=unsafe, backup=backup,
+                                    backup_action=None if backup_action < 0 else backup_action,
+                                    enabled=enabled)
+
+    def _validate_parameters(self, parameters) -> SetParametersResult:
+        for param in parameters:
+            if param.name == 'enabled' and param.type_ != Parameter.Type.BOOL:
+                return SetParametersResult(successful=False,
+                                           reason='enabled: must be a bool')
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters) -> None:
+        for param in parameters:
+            if param.name == 'enabled' and bool(param.value) != self._level_judge.enabled:
+                self._level_judge.set_enabled(bool(param.value))
+                self.get_logger().info(f'judge {"enabled" if param.value else "disabled"} '
+                                       f'(after {self.decided} decisions)')
+
+    def _on_set_enabled(self, request, response):
+        result = self.set_parameters([Parameter('enabled', Parameter.Type.BOOL,
+                                                bool(request.data))])[0]
+        response.success = bool(result.successful)
+        response.message = ('enabled' if request.data else 'disabled') if result.successful \
+            else result.reason
+        return response
+
+    # -- topics -------------------------------------------------------------------------------
+    def _ready(self, proposal) -> bool:
+        """Whether every step event up to the proposal's tick has been processed."""
+        return self._stepped is not None and \
+            self._stepped >= (proposal.episode, proposal.tick)
+
+    def _on_step(self, msg: StepEvent) -> None:
+        self._level_judge.on_step(msg)  # StepEvent has the StepInfo fields the core reads
+        self._stepped = (int(msg.episode), int(msg.tick))
+        self._release()
+
+    def _on_proposal(self, msg) -> None:
+        if isinstance(msg, OptionChoice) and msg.terminated:
+            self._pending.append((msg, None))  # not a choice: forwarded as is, in order
+        else:
+            self._pending.append((msg, convert.proposal_from_msg(msg)))
+        if len(self._pending) > MAX_PENDING:
+            dropped, _ = self._pending.popleft()
+            self.rejected += 1
+            self.get_logger().warning(
+                f'more than {MAX_PENDING} proposals wait for step events; dropped the one for '
+                f'episode {dropped.episode} tick {dropped.tick} [{self.rejected} rejected]')
+        self._release()
+
+    def _release(self) -> None:
+        while self._pending:
+            msg, proposal = self._pending[0]
+            probe = proposal or convert.proposal_from_option(msg)
+            if not self._ready(probe):
+                return
+            self._pending.popleft()
+            if proposal is None:
+                self._output_pub.publish(msg)
+            else:
+                self._decide(msg, proposal)
+
+    def _decide(self, msg, proposal) -> None:
+        try:
+            verdict = self._level_judge.decide(proposal)
+        except ValueError as exc:
+            self.rejected += 1
+            self.get_logger().warning(
+                f'rejected proposal for episode {proposal.episode} tick {proposal.tick}: {exc} '
+                f'[{self.rejected} rejected]')
+            return
+        self.decided += 1
+        # Verdict first: the actor holds it before the env steps on with the output.
+        self._verdict_pub.publish(convert.verdict_to_msg(verdict, stamp=msg.header.stamp))
+        self._output_pub.publish(convert.judged_output(msg, verdict))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = JudgeNode()
+    except ConfigError as exc:
+        sys.stderr.write('error: ' + ' '.join(str(exc).split()) + '\n')
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
