@@ -1,8 +1,9 @@
-# Parameters of the judge node (aj_judge judge), one section per level. The node's name selects
-# the section: start it as e.g. `judge --ros-args -r __node:=tactician_judge --params-file
+# Parameters of the judge node (aj_judge judge), one section per level, named like the graph
+# runner names the nodes (judge_<level>). The node's name selects
+# the section: start it as e.g. `judge --ros-args -r __node:=judge_tactician --params-file
 # judge.yaml -r proposed:=tactician/proposed -r output:=cmd -r verdict:=tactician/verdict`.
 # j0 / phi / rho / lower_bound default to the Table 3 row named by `preset`; set them to override.
-/**/tactician_judge:
+/**/judge_tactician:
   ros__parameters:
     level: tactician
     preset: 1                 # Table 3 row 1: j0 0.95, phi 0.95, rho 1.5, lower bound 1e-3
@@ -10,7 +11,7 @@
     backup: opposite_option   # thrust against the active strategy (brake / back off)
     unsafe_after_backup: punish
     enabled: true
-/**/strategist_judge:
+/**/judge_strategist:
   ros__parameters:
     level: strategist
     preset: 1
@@ -18,7 +19,7 @@
     backup: constant
     backup_action: 4          # RECHARGE; the paper has no strategist judge: choose on purpose
     enabled: true
-/**/root_judge:
+/**/judge_root:
   ros__parameters:
     level: root
     preset: 1
