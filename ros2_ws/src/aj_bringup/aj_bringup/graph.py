@@ -80,11 +80,8 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
     else:
         for level in LEVELS:
             params[level] = dict(common, judged=level in judged, battery=spec.battery_on)
-    cfg = spec.judge_config
-    for level in judged:
-        params[f'judge_{level}'] = dict(common, level=level, preset=spec.judge_row,
-                                        j0=cfg.j0, phi=cfg.phi, rho=cfg.rho,
-                                        lower_bound=cfg.lower_bound)
+    for level in judged:  # the judge node takes j0, phi, rho, lower bound from the row
+        params[f'judge_{level}'] = dict(common, level=level, preset=spec.judge_row)
     if bag_dir is not None:
         params['recorder'] = {'use_sim_time': True, 'output': os.path.abspath(bag_dir),
                               'preset': spec.preset}
