@@ -104,7 +104,7 @@ class Runner:
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from aj_msgs.msg import JudgeVerdict, StepEvent
-        from aj_bringup.qos import DECISION_QOS
+        from aj_bringup.qos import EVENT
 
         self.spec, self.group, self.out = spec, group, out
         self.metrics = RunMetrics()
@@ -113,11 +113,11 @@ class Runner:
         self.node = rclpy.create_node('aj_runner', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.node.create_subscription(StepEvent, 'step', self._on_step, DECISION_QOS)
+        self.node.create_subscription(StepEvent, 'step', self._on_step, EVENT)
         for level in spec.judged_levels:
             self.node.create_subscription(JudgeVerdict, f'{level}/verdict',
                                           lambda msg, lv=level: self.metrics.on_verdict(lv, msg),
-                                          DECISION_QOS)
+                                          EVENT)
         self.started = time.monotonic()
         self.ticks = 0
 
