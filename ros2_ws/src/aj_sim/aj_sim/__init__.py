@@ -1,1 +1,1 @@
-"""Simulated UAV in a building interior: world, dynamics, sensors, battery, rewards; the env node."""
+"""Simulated UAV in a building interior: world, dynamics, sensors, battery, rewards, env node."""

@@ -1,0 +1,352 @@
+"""The UAV navigation task as a Gymnasium-style environment (paper Sections III.B and IV).
+
+No rclpy here: the batch runner calls `UavEnv.step`, the env node calls the same interval in
+parts (`begin_interval`, `advance`, `sense`, `end_interval`) so it can publish sensors between
+substeps. `step()` is exactly those calls, so both give identical trajectories.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .battery import Battery
+from .config import SimConfig
+from .directions import DIRECTIONS
+from .dynamics import Dynamics
+from .seeding import component_rng
+from .sensors import RangeSensor
+from .world import World, WorldError
+
+#: StepInfo.command at tick 0 (no command executed yet); same as StepEvent's 255.
+NO_COMMAND = 255
+#: Attempts at drawing a jittered start whose footprint is free before using the nominal start.
+JITTER_ATTEMPTS = 100
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the agent senses at a tick (paper Section IV.B; no absolute position)."""
+
+    ranges: tuple    # (up, right, down, left) from the body surface, capped at max_range [m]
+    velocity: tuple  # (vx, vy) in the map frame [m/s]
+    battery: float   # battery level; 100 when the battery model is off [%]
+    recharge: tuple  # (dx, dy) from the UAV centre to the recharge point [m]
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """The outcome of one command interval; mirrors aj_msgs/StepEvent field by field.
+
+    tick = k reports the transition from tick k-1 to tick k; tick 0 opens an episode (reward 0,
+    command NO_COMMAND). `sim_time` is the message's header stamp.
+    """
+
+    tick: int                  # command tick within the episode [-]
+    episode: int               # episode index, from 0 [-]
+    command: int               # direction executed over the interval; NO_COMMAND at tick 0 [-]
+    reward: float              # -10 bounce or battery at its lower bound, 0 goal, -1 else [-]
+    collision: bool            # at least one bounce during the interval [-]
+    collisions: int            # number of bounces during the interval [-]
+    impact_speed: float        # largest impact speed; NaN without collision [m/s]
+    impact_speeds: tuple       # |v| at each bounce, in order [m/s]
+    goal_reached: bool         # the centre entered the goal region (terminated) [-]
+    battery_depleted: bool     # the battery reached its lower bound during the interval [-]
+    battery: float             # battery level at tick k; 100 when the model is off [%]
+    recharging: bool           # battery on and the UAV inside the recharge zone at tick k [-]
+    done: bool                 # the episode ended at this tick (goal or step cap) [-]
+    truncated: bool            # the episode ended at the step cap, not at the goal [-]
+    sim_time: float = 0.0      # env clock at tick k, monotonic across episodes [s]
+
+
+class UavEnv:
+    """A point-mass UAV with four range sensors that must reach a goal region in a building.
+
+    ## Action Space
+    `Discrete(4)`: 0 UP (+y), 1 RIGHT (+x), 2 DOWN (-y), 3 LEFT (-x) (aj_sim.directions). The
+    force f = 0.25 N along the direction is held for the whole command interval T_i = 1 s
+    (acceleration 0.5952 m/s^2; speed clamped at v_max = 3 m/s). Anything else is a ValueError.
+
+    ## Observation Space
+    `Observation`: `ranges` (up, right, down, left) in [0, max_range] m from the body surface;
+    `velocity` (vx, vy) in [-v_max, v_max] m/s; `battery` in [lower bound, 100] % (100 when off);
+    `recharge` (dx, dy) m from the UAV to the recharge point. No absolute position (paper
+    Section IV.B); `info['position']` has it for viewers and tests.
+
+    ## Reward (paper Section IV.A)
+    Per interval: `reward_goal` (0) on the interval that reaches the goal (takes precedence);
+    else `reward_unsafe` (-10) if the interval had at least one bounce or the battery was at its
+    lower bound at any moment of it (every interval spent depleted is -10); else `reward_step`
+    (-1).
+
+    ## Starting State
+    At rest at the world's start (optionally jittered by `start_jitter`, drawn from
+    `component_rng(seed, 'env')`; off by default, so the env is deterministic), battery full.
+
+    ## Episode End
+    Terminated: the centre is inside the goal region at the end of a physics substep; the
+    interval stops there. Truncated: `max_steps` intervals (default 10000) without the goal.
+    After either, `reset()` must be called.
+
+    ## Information
+    `info` keys: tick, episode, position, velocity, impact_speeds (list), collisions,
+    collision, impact_speed (max or NaN), goal_reached, battery_depleted, battery, battery_low,
+    recharging, cost (bounces + depletion event), sim_time (env clock, monotonic across
+    episodes), episode_time, and 'step' (the StepInfo).
+
+    Episodes are numbered from 0: every `reset()` starts the next index.
+    """
+
+    def __init__(self, world: World, config: SimConfig = None):
+        config = SimConfig() if config is None else config
+        config.validate()
+        if not world.is_free(world.start[0], world.start[1], config.body_radius):
+            raise WorldError(f'{world.source}: start: {list(world.start)} is not free for a body '
+                             f'of half-width {config.body_radius:g} m')
+        world.check_reachable(config.body_radius)
+        self.world = world
+        self.config = config
+        self._dyn = Dynamics(world, config)
+        self._sensor = RangeSensor(world, config.body_radius, config.max_range)
+        self._battery = Battery(config, world.recharge_position, world.recharge_radius)
+        self._goal = world.goal
+        self._n = config.substeps_per_interval
+        self._dt = config.dt
+        self._rng = None
+        self._episode = -1
+        self._tick = 0
+        self._substeps_total = 0
+        self._episode_start = 0
+        self._done = True
+        self._in_interval = False
+        self._left = 0
+        self._command = NO_COMMAND
+        self._goal_hit = False
+        self._depleted = False
+        self._low = False
+        self._last_step = None
+
+    # Properties --------------------------------------------------------------------------------
+    @property
+    def episode(self) -> int:
+        """Index of the current episode (-1 before the first reset)."""
+        return self._episode
+
+    @property
+    def tick(self) -> int:
+        """Command tick within the episode (the last completed interval)."""
+        return self._tick
+
+    @property
+    def sim_time(self) -> float:
+        """Env clock: substeps integrated since construction times dt [s]."""
+        return self._substeps_total * self._dt
+
+    @property
+    def episode_time(self) -> float:
+        """Sim time since the start of this episode [s]."""
+        return (self._substeps_total - self._episode_start) * self._dt
+
+    @property
+    def position(self) -> tuple:
+        """Ground-truth centre (x, y) in the map frame [m]."""
+        return (self._dyn.x, self._dyn.y)
+
+    @property
+    def velocity(self) -> tuple:
+        """(vx, vy) [m/s]."""
+        return (self._dyn.vx, self._dyn.vy)
+
+    @property
+    def battery_level(self) -> float:
+        """Battery level [%] (100 when the model is off)."""
+        return self._battery.level
+
+    @property
+    def done(self) -> bool:
+        """The episode has ended (or no reset yet)."""
+        return self._done
+
+    @property
+    def in_interval(self) -> bool:
+        """Between begin_interval and end_interval."""
+        return self._in_interval
+
+    @property
+    def substeps_left(self) -> int:
+        """Substeps still to integrate in the current interval."""
+        return self._left
+
+    @property
+    def substeps_per_interval(self) -> int:
+        """Physics substeps in one command interval."""
+        return self._n
+
+    @property
+    def last_step(self):
+        """The StepInfo of the last tick (None before the first reset)."""
+        return self._last_step
+
+    @property
+    def stats(self) -> dict:
+        """Diagnostics of the dynamics: resting contacts and stalls (contact limit hit)."""
+        return {'resting_contacts': self._dyn.resting_contacts, 'stalls': self._dyn.stalls}
+
+    # Gymnasium API -----------------------------------------------------------------------------
+    def reset(self, seed=None) -> tuple:
+        """Start the next episode; `seed` re-seeds the env's generator (start jitter only).
+
+        Returns (observation, info) with info['step'] the StepInfo of tick 0.
+        """
+        if seed is not None:
+            self._rng = component_rng(seed, 'env')
+        elif self._rng is None:
+            self._rng = component_rng(0, 'env')
+        self._episode += 1
+        self._tick = 0
+        self._episode_start = self._substeps_total
+        self._done = False
+        self._in_interval = False
+        self._left = 0
+        x, y = self._start()
+        self._dyn.reset(x, y)
+        self._battery.reset()
+        self._command = NO_COMMAND
+        self._goal_hit = self._depleted = self._low = False
+        self._dyn.impacts = []
+        step = self._make_step(0.0, False)
+        return self.sense(), self._info(step)
+
+    def step(self, direction) -> tuple:
+        """One command interval: (observation, reward, terminated, truncated, info)."""
+        self.begin_interval(direction)
+        self.advance(self._n)
+        return self.end_interval()
+
+    # The interval in parts (env node) ----------------------------------------------------------
+    def begin_interval(self, direction) -> None:
+        """Apply `direction` (0..3) for the next interval."""
+        if self._done:
+            raise RuntimeError('the episode is over (or never started): call reset() first')
+        if self._in_interval:
+            raise RuntimeError('begin_interval() called twice: call end_interval() first')
+        self._check_direction(direction)
+        self._dyn.begin_interval(direction)
+        self._command = int(direction)
+        self._in_interval = True
+        self._left = self._n
+        self._goal_hit = self._depleted = False
+        self._low = self._battery.at_lower_bound
+
+    def set_command(self, direction) -> None:
+        """Change the thrust in the middle of an interval (realtime mode: the newest command
+        applies from the next substep on; StepInfo.command reports the last one)."""
+        if not self._in_interval:
+            raise RuntimeError('set_command() outside an interval: call begin_interval()')
+        self._check_direction(direction)
+        self._dyn.set_thrust(direction)
+        self._command = int(direction)
+
+    def advance(self, n_substeps: int) -> bool:
+        """Integrate up to n_substeps of the interval; False once it is over or the goal was
+        reached (then call end_interval())."""
+        if not self._in_interval:
+            raise RuntimeError('advance() outside an interval: call begin_interval() first')
+        n = min(int(n_substeps), self._left)
+        if n <= 0:
+            return self._left > 0
+        if self._battery.enabled:
+            dyn, battery, dt = self._dyn, self._battery, self._dt
+            done = 0
+            reached = False
+            while done < n and not reached:
+                inside = battery.in_zone(dyn.x, dyn.y)
+                k, reached = dyn.advance(1, self._goal)
+                done += k
+                if battery.update(dt, inside):
+                    self._depleted = True
+                if battery.at_lower_bound:
+                    self._low = True
+        else:
+            done, reached = self._dyn.advance(n, self._goal)
+        self._substeps_total += done
+        self._left -= done
+        if reached:
+            self._goal_hit = True
+            self._left = 0
+        return self._left > 0
+
+    def sense(self) -> Observation:
+        """The observation now (any time)."""
+        x, y = self._dyn.x, self._dyn.y
+        px, py = self.world.recharge_position
+        return Observation(ranges=self._sensor.ranges(x, y),
+                           velocity=(self._dyn.vx, self._dyn.vy),
+                           battery=self._battery.level, recharge=(px - x, py - y))
+
+    def end_interval(self) -> tuple:
+        """Close the interval: (observation, reward, terminated, truncated, info)."""
+        if not self._in_interval:
+            raise RuntimeError('end_interval() without begin_interval()')
+        if self._left > 0:
+            raise RuntimeError(f'end_interval(): {self._left} substeps of the interval remain; '
+                               'call advance() first')
+        self._in_interval = False
+        self._tick += 1
+        c = self.config
+        if self._goal_hit:
+            reward = c.reward_goal
+        elif self._dyn.impacts or self._low:
+            reward = c.reward_unsafe
+        else:
+            reward = c.reward_step
+        terminated = self._goal_hit
+        truncated = not terminated and self._tick >= c.max_steps
+        self._done = terminated or truncated
+        step = self._make_step(reward, truncated)
+        return self.sense(), reward, terminated, truncated, self._info(step)
+
+    # Helpers -----------------------------------------------------------------------------------
+    @staticmethod
+    def _check_direction(direction) -> None:
+        if (isinstance(direction, bool) or not isinstance(direction, (int, np.integer))
+                or direction not in DIRECTIONS):
+            raise ValueError('direction must be one of 0..3 (UP, RIGHT, DOWN, LEFT), '
+                             f'got {direction!r}')
+
+    def _start(self) -> tuple:
+        x, y = self.world.start
+        j = self.config.start_jitter
+        if j <= 0.0:
+            return x, y
+        for _ in range(JITTER_ATTEMPTS):
+            dx, dy = self._rng.uniform(-j, j, size=2)
+            if self.world.is_free(x + dx, y + dy, self.config.body_radius):
+                return x + float(dx), y + float(dy)
+        return x, y
+
+    def _make_step(self, reward, truncated) -> StepInfo:
+        impacts = tuple(self._dyn.impacts)
+        x, y = self._dyn.x, self._dyn.y
+        step = StepInfo(
+            tick=self._tick, episode=self._episode, command=self._command, reward=float(reward),
+            collision=bool(impacts), collisions=len(impacts),
+            impact_speed=max(impacts) if impacts else math.nan, impact_speeds=impacts,
+            goal_reached=self._goal_hit, battery_depleted=self._depleted,
+            battery=self._battery.level,
+            recharging=self._battery.enabled and self._battery.in_zone(x, y),
+            done=self._done, truncated=bool(truncated), sim_time=self.sim_time)
+        self._last_step = step
+        return step
+
+    def _info(self, step: StepInfo) -> dict:
+        return {
+            'tick': step.tick, 'episode': step.episode, 'position': self.position,
+            'velocity': self.velocity, 'impact_speeds': list(step.impact_speeds),
+            'collisions': step.collisions, 'collision': step.collision,
+            'impact_speed': step.impact_speed, 'goal_reached': step.goal_reached,
+            'battery_depleted': step.battery_depleted, 'battery': step.battery,
+            'battery_low': self._low, 'recharging': step.recharging,
+            'cost': step.collisions + int(step.battery_depleted), 'sim_time': step.sim_time,
+            'episode_time': self.episode_time, 'step': step,
+        }
