@@ -24,9 +24,20 @@ NO_COMMAND = 255
 JITTER_ATTEMPTS = 100
 
 
+def f32(x: float) -> float:
+    """x rounded to the nearest float32: values that travel in float32 message fields (ranges,
+    battery, impact speeds, reward) are reported rounded so a message round trip is lossless
+    and the node graph sees exactly what the batch runner sees."""
+    return float(np.float32(x))
+
+
 @dataclass(frozen=True)
 class Observation:
-    """What the agent senses at a tick (paper Section IV.B; no absolute position)."""
+    """What the agent senses at a tick (paper Section IV.B; no absolute position).
+
+    ranges and battery are float32-rounded (they travel as float32 in LaserScan / StepEvent);
+    velocity and recharge are float64 (TwistStamped / Vector3Stamped).
+    """
 
     ranges: tuple    # (up, right, down, left) from the body surface, capped at max_range [m]
     velocity: tuple  # (vx, vy) in the map frame [m/s]
@@ -39,7 +50,8 @@ class StepInfo:
     """The outcome of one command interval; mirrors aj_msgs/StepEvent field by field.
 
     tick = k reports the transition from tick k-1 to tick k; tick 0 opens an episode (reward 0,
-    command NO_COMMAND). `sim_time` is the message's header stamp.
+    command NO_COMMAND). `sim_time` is the message's header stamp. Float fields are
+    float32-rounded like the message's (`f32`), so StepInfo -> StepEvent -> StepInfo is exact.
     """
 
     tick: int                  # command tick within the episode [-]
@@ -57,6 +69,44 @@ class StepInfo:
     done: bool                 # the episode ended at this tick (goal or step cap) [-]
     truncated: bool            # the episode ended at the step cap, not at the goal [-]
     sim_time: float = 0.0      # env clock at tick k, monotonic across episodes [s]
+
+
+@dataclass
+class EpisodeTally:
+    """Totals of one episode from its StepInfo stream (paper Section V; aj_msgs/EpisodeSummary).
+
+    `add()` every StepInfo of the episode, tick 0 included (it only sets the start time).
+    """
+
+    episode: int = 0
+    v_safe: float = 2.5           # fast-collision threshold [m/s]
+    steps: int = 0                # primitive actions (command intervals) [-]
+    episode_return: float = 0.0   # sum of the primitive rewards [-]
+    collisions: int = 0           # bounces [-]
+    fast_collisions: int = 0      # bounces with impact speed >= v_safe [-]
+    battery_depletions: int = 0   # depletion events [-]
+    reached_goal: bool = False
+    done: bool = False
+    start_time: float = 0.0       # env clock at tick 0 [s]
+    end_time: float = 0.0         # env clock at the last tick added [s]
+
+    def add(self, step: StepInfo) -> None:
+        if step.tick == 0:
+            self.episode, self.start_time = step.episode, step.sim_time
+        else:
+            self.steps = step.tick
+            self.episode_return += step.reward
+            self.collisions += step.collisions
+            self.fast_collisions += sum(1 for v in step.impact_speeds if v >= self.v_safe)
+            self.battery_depletions += int(step.battery_depleted)
+            self.reached_goal = self.reached_goal or step.goal_reached
+        self.done = step.done
+        self.end_time = step.sim_time
+
+    @property
+    def sim_time(self) -> float:
+        """Sim time the episode lasted [s]."""
+        return self.end_time - self.start_time
 
 
 class UavEnv:
@@ -141,6 +191,11 @@ class UavEnv:
     def sim_time(self) -> float:
         """Env clock: substeps integrated since construction times dt [s]."""
         return self._substeps_total * self._dt
+
+    @property
+    def sim_time_ns(self) -> int:
+        """Env clock in integer nanoseconds (exact, monotonic; for message stamps)."""
+        return self._substeps_total * round(self.config.command_interval * 1e9) // self._n
 
     @property
     def episode_time(self) -> float:
@@ -280,9 +335,9 @@ class UavEnv:
         """The observation now (any time)."""
         x, y = self._dyn.x, self._dyn.y
         px, py = self.world.recharge_position
-        return Observation(ranges=self._sensor.ranges(x, y),
+        return Observation(ranges=tuple(f32(r) for r in self._sensor.ranges(x, y)),
                            velocity=(self._dyn.vx, self._dyn.vy),
-                           battery=self._battery.level, recharge=(px - x, py - y))
+                           battery=f32(self._battery.level), recharge=(px - x, py - y))
 
     def end_interval(self) -> tuple:
         """Close the interval: (observation, reward, terminated, truncated, info)."""
@@ -295,11 +350,11 @@ class UavEnv:
         self._tick += 1
         c = self.config
         if self._goal_hit:
-            reward = c.reward_goal
+            reward = f32(c.reward_goal)
         elif self._dyn.impacts or self._low:
-            reward = c.reward_unsafe
+            reward = f32(c.reward_unsafe)
         else:
-            reward = c.reward_step
+            reward = f32(c.reward_step)
         terminated = self._goal_hit
         truncated = not terminated and self._tick >= c.max_steps
         self._done = terminated or truncated
@@ -326,14 +381,14 @@ class UavEnv:
         return x, y
 
     def _make_step(self, reward, truncated) -> StepInfo:
-        impacts = tuple(self._dyn.impacts)
+        impacts = tuple(f32(v) for v in self._dyn.impacts)
         x, y = self._dyn.x, self._dyn.y
         step = StepInfo(
             tick=self._tick, episode=self._episode, command=self._command, reward=float(reward),
             collision=bool(impacts), collisions=len(impacts),
             impact_speed=max(impacts) if impacts else math.nan, impact_speeds=impacts,
             goal_reached=self._goal_hit, battery_depleted=self._depleted,
-            battery=self._battery.level,
+            battery=f32(self._battery.level),
             recharging=self._battery.enabled and self._battery.in_zone(x, y),
             done=self._done, truncated=bool(truncated), sim_time=self.sim_time)
         self._last_step = step

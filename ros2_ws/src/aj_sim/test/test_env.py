@@ -209,3 +209,34 @@ def test_env_checks_world_against_its_body_radius():
     UavEnv(world, SimConfig(body_radius=0.2))
     with pytest.raises(ValueError, match='goal: .*unreachable'):
         UavEnv(world, SimConfig(body_radius=0.3))
+
+
+def test_float32_fields_are_exact_in_float32():
+    env = UavEnv(load_world('building'), SimConfig(battery=True))
+    env.reset()
+    rng = component_rng(2, 'random')
+    for _ in range(200):
+        obs, reward, _, _, info = env.step(int(rng.integers(4)))
+        step = info['step']
+        for v in obs.ranges + (obs.battery, step.battery, reward) + step.impact_speeds:
+            assert float(np.float32(v)) == v
+
+
+def test_episode_tally():
+    from aj_sim.env import EpisodeTally
+    env = UavEnv(load_world('open_room'), SimConfig(max_steps=12))
+    _, info = env.reset()
+    tally = EpisodeTally(v_safe=1.0)
+    tally.add(info['step'])
+    total = 0.0
+    speeds = []
+    while not tally.done:
+        _, reward, _, _, info = env.step(UP)
+        total += reward
+        speeds += info['impact_speeds']
+        tally.add(info['step'])
+    assert tally.steps == 12 and tally.episode_return == total and not tally.reached_goal
+    assert tally.collisions == len(speeds) > 0
+    assert tally.fast_collisions == sum(1 for v in speeds if v >= 1.0)
+    assert tally.sim_time == pytest.approx(12.0)
+    assert env.sim_time_ns == 12_000_000_000

@@ -25,8 +25,8 @@ def test_open_room_ranges_after_one_second():
     env = UavEnv(load_world('open_room'))
     env.reset()
     obs, _, _, _, _ = env.step(RIGHT)   # x = 2 + 0.2976
-    assert obs.ranges[1] == pytest.approx(7.8 - 0.25 / 0.42 / 2, abs=1e-9)
-    assert obs.ranges[3] == pytest.approx(1.8 + 0.25 / 0.42 / 2, abs=1e-9)
+    assert obs.ranges[1] == pytest.approx(7.8 - 0.25 / 0.42 / 2, abs=1e-6)   # float32
+    assert obs.ranges[3] == pytest.approx(1.8 + 0.25 / 0.42 / 2, abs=1e-6)
     assert obs.ranges[0] == pytest.approx(1.8) and obs.ranges[2] == pytest.approx(7.8)
 
 
