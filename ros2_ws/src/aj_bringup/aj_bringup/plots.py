@@ -1,0 +1,164 @@
+"""Figures in the style of the paper's Figures 10-15, from a few shared helpers.
+
+A figure is a list of :class:`Panel` s, a panel a list of :class:`Series`; :func:`save_figure`
+draws them with matplotlib's object API (``matplotlib.figure.Figure`` + the Agg canvas, no
+pyplot state, no display needed) and writes one PNG. Every figure of the reports goes through
+:func:`save_figure`; nothing here knows about run folders.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Sequence, Tuple, Union
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+KINDS = ('line', 'scatter', 'points')
+PANEL_SIZE = (6.4, 3.0)  # inches per panel
+DPI = 110
+#: A CI band may reach this many times the curves' span beyond them before it is clipped.
+BAND_SPAN_LIMIT = 1.0
+
+
+@dataclass(frozen=True)
+class Series:
+    """One data series of a panel."""
+
+    #: x values (episode numbers, or category positions 0..n-1 for 'points').
+    x: np.ndarray
+    #: y values (NaN leaves a gap).
+    y: np.ndarray
+    #: Legend label ('' for none).
+    label: str = ''
+    #: CI half-width per point: a band around a 'line', error bars on 'points'.
+    half: Optional[np.ndarray] = None
+    #: 'line', 'scatter' (one dot per value) or 'points' (markers, optional error bars).
+    kind: str = 'line'
+    #: Matplotlib colour; None takes the next of the cycle.
+    color: Optional[str] = None
+    #: Marker of 'points' and 'scatter'.
+    marker: str = 'o'
+    #: Line width of 'line' (thin for raw curves under a smoothed one).
+    width: float = 1.2
+    #: Opacity of the line or markers.
+    alpha: float = 1.0
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One axes: a title, labels, series and reference lines."""
+
+    title: str
+    ylabel: str
+    series: Tuple[Series, ...]
+    xlabel: str = 'episode'
+    #: Horizontal reference lines: (y, label), e.g. (2.5, 'v_safe = 2.5 m/s').
+    hlines: Tuple[Tuple[float, str], ...] = ()
+    #: Vertical reference lines: (x, label), e.g. the episode of convergence.
+    vlines: Tuple[Tuple[float, str], ...] = ()
+    #: Category names for x positions 0..n-1 (Table 3 chart); None for numeric x.
+    xticklabels: Optional[Tuple[str, ...]] = None
+    #: y-axis starts at 0 (counts); False for returns.
+    y_from_zero: bool = True
+    #: 'linear' or 'symlog' (linear below 1, logarithmic above: counts spanning decades).
+    yscale: str = 'linear'
+
+
+def _draw_series(ax, s: Series) -> None:
+    if s.kind not in KINDS:
+        raise ValueError(f'plots: unknown series kind {s.kind!r} (one of {KINDS})')
+    x, y = np.asarray(s.x, dtype=float), np.asarray(s.y, dtype=float)
+    label = s.label or None
+    if s.kind == 'line':
+        (line,) = ax.plot(x, y, color=s.color, lw=s.width, alpha=s.alpha, label=label)
+        if s.half is not None:
+            half = np.asarray(s.half, dtype=float)
+            ax.fill_between(x, y - half, y + half, color=line.get_color(), alpha=0.2, lw=0)
+    elif s.kind == 'scatter':
+        ax.scatter(x, y, s=7, color=s.color, marker=s.marker, alpha=s.alpha, lw=0, label=label)
+    else:
+        yerr = None if s.half is None else np.nan_to_num(np.asarray(s.half, dtype=float))
+        ax.errorbar(x, y, yerr=yerr, fmt=s.marker, color=s.color, ms=7, capsize=4,
+                    alpha=s.alpha, mfc='none' if s.marker in ('s', 'D') else None, label=label)
+
+
+def _span(values: Sequence[np.ndarray]) -> Optional[Tuple[float, float]]:
+    finite = [v[np.isfinite(v)] for v in values]
+    finite = [v for v in finite if v.size]
+    if not finite:
+        return None
+    return min(v.min() for v in finite), max(v.max() for v in finite)
+
+
+def _limit_bands(ax, panel: Panel) -> None:
+    """Keep the curves readable when CI bands are far wider than the curves (few trials):
+    limit the y-axis to the curves +/- BAND_SPAN_LIMIT times their span, and say so."""
+    banded = [s for s in panel.series if s.kind == 'line' and s.half is not None]
+    if not banded:
+        return
+    lines = _span([np.asarray(s.y, dtype=float) for s in panel.series])
+    bands = _span([np.asarray(s.y, dtype=float) + sign * np.asarray(s.half, dtype=float)
+                   for s in banded for sign in (-1, 1)])
+    if lines is None or bands is None:
+        return
+    span = max(lines[1] - lines[0], 1e-9 + 0.1 * abs(lines[1]))
+    low, high = lines[0] - BAND_SPAN_LIMIT * span, lines[1] + BAND_SPAN_LIMIT * span
+    if bands[0] < low or bands[1] > high:
+        ax.set_ylim(max(low, bands[0]), min(high, bands[1]))
+        ax.text(0.99, 0.98, '95 % CI band clipped', transform=ax.transAxes, ha='right',
+                va='top', fontsize=7, color='0.4')
+
+
+def draw_panel(ax, panel: Panel) -> None:
+    """Draw one panel on a matplotlib axes."""
+    for series in panel.series:
+        _draw_series(ax, series)
+    _limit_bands(ax, panel)
+    if panel.xticklabels is None:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    for y, text in panel.hlines:
+        ax.axhline(y, color='tab:red', ls='--', lw=1.0, label=text or None)
+    for x, text in panel.vlines:
+        ax.axvline(x, color='0.3', ls=':', lw=1.2, label=text or None)
+    if not any(np.size(s.y) for s in panel.series):
+        ax.text(0.5, 0.5, 'no data', transform=ax.transAxes, ha='center', va='center',
+                color='0.4')
+    if panel.xticklabels is not None:
+        ax.set_xticks(range(len(panel.xticklabels)), panel.xticklabels)
+    if panel.yscale == 'symlog':
+        ax.set_yscale('symlog', linthresh=1.0)
+    if panel.y_from_zero:
+        ax.set_ylim(bottom=0)
+    ax.set_title(panel.title, fontsize=10)
+    ax.set_xlabel(panel.xlabel)
+    ax.set_ylabel(panel.ylabel)
+    ax.grid(True, color='0.9', lw=0.6)
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(fontsize=8, loc='best', framealpha=0.8)
+
+
+def save_figure(path: Union[str, Path], panels: Sequence[Panel], title: str = '',
+                ncols: int = 1, sharey: bool = False) -> Path:
+    """Draw ``panels`` in a grid of ``ncols`` columns and write a PNG to ``path``."""
+    if not panels:
+        raise ValueError(f'plots: {path}: a figure needs at least one panel')
+    path = Path(path)
+    ncols = max(1, min(ncols, len(panels)))
+    nrows = -(-len(panels) // ncols)
+    fig = Figure(figsize=(PANEL_SIZE[0] * ncols, PANEL_SIZE[1] * nrows + (0.4 if title else 0)),
+                 dpi=DPI, layout='constrained')
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharey=sharey).ravel()
+    for ax, panel in zip(axes, panels):
+        draw_panel(ax, panel)
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format='png')
+    return path
