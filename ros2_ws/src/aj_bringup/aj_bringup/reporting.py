@@ -66,12 +66,13 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout
             target = json.load(f)['target']
     from aj_bringup.experiment import STUDIES
     paths = []
+    notes = setting_notes()
     if target == 'all':
         for study in ('table2', 'table3', 'battery'):
-            paths += [str(p) for p in write_experiment_report(os.path.join(exp_dir, study),
-                                                              study, setting_notes())]
-    else:
-        paths += [str(p) for p in write_experiment_report(exp_dir, target, setting_notes())]
+            paths += [str(p) for p in write_experiment_report(
+                os.path.join(exp_dir, study), study, differences=notes)]
+    # for 'all' this is the combined REPORT.md over the nested <study>/<setting>/trial_k
+    paths += [str(p) for p in write_experiment_report(exp_dir, target, differences=notes)]
     if target in STUDIES:
         for finding in findings(exp_dir):
             stream.write(f'{"PASS" if finding.holds else "FAIL"}  {finding.name}: '
