@@ -113,6 +113,8 @@ class RunSpec:
             raise ValueError(f'rtf: must be > 0, got {self.rtf!r}')
         if self.world is not None and not os.path.isfile(self.world):
             raise ValueError(f'world: no such file: {self.world}')
+        from aj_sim.world import load_world
+        load_world(self.world_path)  # a malformed world fails here, naming file, key, problem
         return self
 
     @property
