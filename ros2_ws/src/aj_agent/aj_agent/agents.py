@@ -214,14 +214,35 @@ class StrategistConfig:
 
     #: SARSA hyper-parameters (gamma per primitive tick; shared with the root).
     sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.99))
-    #: Coarse range bin edges of the strategist's state [m].
+    #: Coarse range bin edges of the strategist's state; empty: no ranges in the state [m].
     range_thresholds: Tuple[float, ...] = (1.5, 4.0, 8.0)
+    #: Cell size of the recharge-landmark bearing in the state; 0: not in the state [m].
+    landmark_cell: float = 0.0
+    #: Landmark cells per half-axis (the bearing is clipped to +- this many cells) [-].
+    landmark_cells: int = 5
+    #: Offer only strategies whose subgoal does not already hold (option initiation sets) [-].
+    mask_satisfied: bool = True
+    #: The tactician's subgoal test, for the mask (HierarchicalAgent copies the tactician's
+    #: values here): Critical range edge [m].
+    subgoal_range: float = 0.5
+    #: Subgoal test of the tactician, for the mask: stationary speed [m/s].
+    stationary_speed: float = 0.3
     #: Strategies per root EXPLORE option with the battery model (Section V.G: 5) [-].
     max_strategies: int = 5
 
     def validate(self) -> 'StrategistConfig':
         self.sarsa.validate()
-        _check_thresholds('range_thresholds', self.range_thresholds)
+        if self.range_thresholds:
+            _check_thresholds('range_thresholds', self.range_thresholds)
+        _check_number('landmark_cell', self.landmark_cell, 0.0)
+        _check_number('landmark_cells', self.landmark_cells, 1, integer=True)
+        if not self.range_thresholds and self.landmark_cell == 0:
+            raise ValueError('range_thresholds: empty and landmark_cell 0: the strategist '
+                             'would have no state')
+        if not isinstance(self.mask_satisfied, bool):
+            raise ValueError(f'mask_satisfied: must be a bool, got {self.mask_satisfied!r}')
+        _check_number('subgoal_range', self.subgoal_range, 0.0, low_open=True)
+        _check_number('stationary_speed', self.stationary_speed, 0.0, low_open=True)
         _check_number('max_strategies', self.max_strategies, 1, integer=True)
         return self
 
@@ -421,6 +442,13 @@ def _load_into(path, level, targets: dict, *discretisers) -> dict:
     return meta
 
 
+def subgoal_holds(strategy: int, obs, critical_range: float, stationary_speed: float) -> bool:
+    """Stationary near a wall in the strategy's direction (Section IV.B): the range that way
+    is Critical (< ``critical_range``) and the speed is below ``stationary_speed``."""
+    vx, vy = obs.velocity
+    return obs.ranges[strategy] < critical_range and math.hypot(vx, vy) < stationary_speed
+
+
 # -- the recharge policy -----------------------------------------------------------------------
 def _target_speed(distance: float, cruise: float, gain: float) -> float:
     return math.copysign(min(cruise, gain * abs(distance)), distance)
@@ -497,9 +525,7 @@ class Tactician:
 
     def subgoal_reached(self, strategy: int, obs) -> bool:
         """Stationary near a wall in the strategy's direction (Section IV.B)."""
-        vx, vy = obs.velocity
-        return (self.discretiser.ranges.bin(obs.ranges[strategy]) == CRITICAL
-                and math.hypot(vx, vy) < self.config.stationary_speed)
+        return subgoal_holds(strategy, obs, self._critical, self.config.stationary_speed)
 
     def observe(self, tick: int, episode: int, obs, step) -> Optional[Termination]:
         """Take the env step of tick k: learn, and report the end of the strategy if it ended."""
@@ -622,7 +648,8 @@ class Strategist:
         self.config = config.validate()
         self.rng = _check_rng(rng)
         self.battery = bool(battery)
-        self.discretiser = StrategistDiscretiser(config.range_thresholds)
+        self.discretiser = StrategistDiscretiser(config.range_thresholds, config.landmark_cell,
+                                                 config.landmark_cells)
         self.table = Sarsa(self.discretiser.n_states, len(DIRECTIONS), config.sarsa, self.rng)
         self._gamma = float(config.sarsa.gamma)
         self.last_verdict = None
@@ -695,6 +722,16 @@ class Strategist:
             return self._handback(termination, REASON_HANDBACK)
         return None
 
+    def available(self, obs) -> Optional[Tuple[int, ...]]:
+        """Strategies that may be chosen in obs (None: all): without those whose subgoal
+        already holds -- their option would end at once (initiation set, options framework)."""
+        if not self.config.mask_satisfied:
+            return None
+        cfg = self.config
+        allowed = tuple(d for d in DIRECTIONS
+                        if not subgoal_holds(d, obs, cfg.subgoal_range, cfg.stationary_speed))
+        return allowed if 0 < len(allowed) < len(DIRECTIONS) else None
+
     def propose(self, obs, tick: int, episode: int) -> Proposal:
         """Choose the next strategy (or RECHARGE under RECHARGE_OPTION) and learn."""
         s, key = self.discretiser.encode(obs, self.previous)
@@ -707,7 +744,7 @@ class Strategist:
         if self.root_option != EXPLORE:
             raise RuntimeError('strategist: propose() without a root option; call '
                                'start_option()')
-        a = self.table.select(s)
+        a = self.table.select(s, self.available(obs))
         if self._pending is not None and self._last is not None:
             self._learn(s, a)  # SMDP SARSA: R + gamma ** duration * Q(s', a')
         self._pending = None

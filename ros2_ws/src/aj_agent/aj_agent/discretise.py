@@ -188,37 +188,70 @@ class MotionDiscretiser(Discretiser):
 
 
 class StrategistDiscretiser(Discretiser):
-    """Coarse long ranges plus the previous strategy: the strategist's state.
+    """The strategist's state: coarse long ranges, an optional landmark cell, the previous
+    strategy.
 
     Why: a strategy ends with the UAV stationary against a wall (or at its step cap), so the
-    velocity carries no information at the strategist's decision points, while the coarse
-    distances to the four walls around the UAV (at 1.5, 4, 8 m) fingerprint where in the
-    building it stands, and the previous strategy says which wall it is leaning on (and removes
-    the left/right ambiguity of symmetric places). index = ranges * (P) + previous, with P = 6
-    previous values: UP, RIGHT, DOWN, LEFT, RECHARGE, none (start of a root option / episode).
-    key ``'P1|0,3,2,3'``. Default: 4^4 * 6 = 1536 states.
+    velocity carries little information at the strategist's decision points, while the coarse
+    distances to the four walls around the UAV (default edges 1.5, 4, 8 m) fingerprint where
+    in the building it stands, and the previous strategy says which wall it is leaning on (and
+    tells apart places that look alike). Optionally (``landmark_cell`` > 0) the recharge vector
+    (dx, dy) -- the bearing of a known landmark, which the paper's agent tracks anyway (Section
+    IV.B) -- binned into square cells of that size, clipped to +-``landmark_cells`` cells per
+    axis, tells rooms apart that the ranges cannot.
+
+    index = ((ranges) * L + landmark) * P + previous, with P = 6 previous values: UP, RIGHT,
+    DOWN, LEFT, RECHARGE, none (start of a root option or episode). key ``'P1|0,3,2,3'`` (or
+    ``'P1|0,3,2,3|L-2,1'``). Default: 4^4 * 6 = 1536 states.
     """
 
     kind = 'strategist'
     N_PREVIOUS = 6  # 0-3 directions, 4 RECHARGE, 5 none
 
-    def __init__(self, range_thresholds=(1.5, 4.0, 8.0)):
-        _check_thresholds('strategist range thresholds', tuple(range_thresholds))
-        self.ranges = numbered(tuple(range_thresholds))
-        self.n_states = self.ranges.n ** 4 * self.N_PREVIOUS
+    def __init__(self, range_thresholds=(1.5, 4.0, 8.0), landmark_cell=0.0, landmark_cells=5):
+        range_thresholds = tuple(range_thresholds)
+        if range_thresholds:
+            _check_thresholds('strategist range thresholds', range_thresholds)
+        if isinstance(landmark_cell, bool) or not isinstance(landmark_cell, (int, float)) \
+                or not math.isfinite(landmark_cell) or landmark_cell < 0:
+            raise ValueError(f'landmark_cell: must be a number >= 0, got {landmark_cell!r}')
+        if isinstance(landmark_cells, bool) or not isinstance(landmark_cells, int) \
+                or landmark_cells < 1:
+            raise ValueError(f'landmark_cells: must be an integer >= 1, got {landmark_cells!r}')
+        self.ranges = numbered(range_thresholds) if range_thresholds else None
+        self.landmark_cell = float(landmark_cell)
+        self.landmark_cells = int(landmark_cells)
+        self._n_range = self.ranges.n ** 4 if self.ranges else 1
+        self._n_axis = 2 * self.landmark_cells if self.landmark_cell > 0 else 1
+        self.n_states = self._n_range * self._n_axis ** 2 * self.N_PREVIOUS
 
     def settings(self) -> dict:
-        return {'kind': self.kind, 'range_thresholds': list(self.ranges.thresholds)}
+        return {'kind': self.kind,
+                'range_thresholds': list(self.ranges.thresholds) if self.ranges else [],
+                'landmark_cell': self.landmark_cell, 'landmark_cells': self.landmark_cells}
+
+    def _cell(self, d: float) -> int:
+        """Landmark cell index along one axis, -cells .. cells-1."""
+        c = math.floor(d / self.landmark_cell)
+        return max(-self.landmark_cells, min(self.landmark_cells - 1, c))
 
     def encode(self, obs, previous: int) -> Tuple[int, str]:
-        b = self.ranges.bin
-        n = self.ranges.n
-        up, right, down, left = obs.ranges
-        r = (b(up), b(right), b(down), b(left))
+        index, key = 0, ''
+        if self.ranges is not None:
+            b = self.ranges.bin
+            n = self.ranges.n
+            up, right, down, left = obs.ranges
+            r = (b(up), b(right), b(down), b(left))
+            index = ((r[0] * n + r[1]) * n + r[2]) * n + r[3]
+            key = f'|{r[0]},{r[1]},{r[2]},{r[3]}'
+        if self.landmark_cell > 0:
+            cx, cy = self._cell(obs.recharge[0]), self._cell(obs.recharge[1])
+            k = self.landmark_cells
+            index = (index * self._n_axis + cx + k) * self._n_axis + cy + k
+            key += f'|L{cx},{cy}'
         p = previous if 0 <= previous < self.N_PREVIOUS - 1 else self.N_PREVIOUS - 1
-        index = ((((r[0] * n + r[1]) * n + r[2]) * n + r[3]) * self.N_PREVIOUS) + p
-        key = f'P{p if p < 5 else "-"}|{r[0]},{r[1]},{r[2]},{r[3]}'
-        return index, key
+        index = index * self.N_PREVIOUS + p
+        return index, f'P{p if p < 5 else "-"}' + key
 
 
 def recharge_direction(dx: float, dy: float) -> int:

@@ -40,6 +40,7 @@ never gets control back before the episode ends.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple, Union
 
@@ -89,7 +90,11 @@ class HierarchicalAgent:
         c = self.configs
         self.tactician = Tactician(c.tactician, component_rng(seed, 'tactician'),
                                    report_gamma=c.strategist.sarsa.gamma)
-        self.strategist = Strategist(c.strategist, component_rng(seed, 'strategist'),
+        # The strategist's mask uses the tactician's subgoal test (one source of truth).
+        strategist_config = dataclasses.replace(
+            c.strategist, subgoal_range=c.tactician.range_thresholds[0],
+            stationary_speed=c.tactician.stationary_speed)
+        self.strategist = Strategist(strategist_config, component_rng(seed, 'strategist'),
                                      battery=self.battery)
         self.root = Root(c.root, component_rng(seed, 'root'), battery=self.battery)
         self.judges = _check_judges(judges, LEVELS)
@@ -97,6 +102,7 @@ class HierarchicalAgent:
         #: Terminations / hand-backs of the last tick (for recorders and tests).
         self.last_termination = None
         self.last_handback = None
+        self._closed = None  # episode whose done step was taken
 
     @property
     def learners(self) -> Dict[str, object]:
@@ -104,6 +110,8 @@ class HierarchicalAgent:
 
     def act(self, tick: int, episode: int, obs, step) -> Tuple[Optional[int], List[object]]:
         """One tick of the protocol (module docstring); returns (cmd_k or None, verdicts)."""
+        if step.done and self._closed == int(step.episode):
+            return None, []  # the done step was already taken (end_episode)
         for judge in self._judge_list:  # 0. step events before any decision of tick k
             judge.on_step(step)
         verdicts: List[object] = []
@@ -116,7 +124,8 @@ class HierarchicalAgent:
                 self.last_handback = handback
                 if handback is not None:
                     self.root.on_option_end(handback)
-            self.end_episode()
+            self._closed = int(step.episode)
+            self._reset_levels()
             return None, verdicts
         if termination is not None:  # 3.
             handback = self.strategist.on_strategy_end(termination)
@@ -133,8 +142,20 @@ class HierarchicalAgent:
                           self.tactician.propose(obs, tick, episode), verdicts)
         return command, verdicts
 
-    def end_episode(self, *args, **kwargs) -> None:
-        """Reset the per-episode state of every level (tables and judge tables persist)."""
+    def end_episode(self, tick=None, episode=None, obs=None, step=None) -> None:
+        """Close the episode.
+
+        Given the episode's ``done`` step (the batch runner's call), this is ``act`` on it (the
+        final updates and the judges' episode end), unless ``act`` already took it. Without
+        it (an aborted episode) it only resets the per-episode state of every level. Tables and
+        judge tables persist.
+        """
+        if step is not None and step.done:
+            self.act(int(step.tick), int(step.episode), obs, step)
+            return
+        self._reset_levels()
+
+    def _reset_levels(self) -> None:
         self.tactician.end_episode()
         self.strategist.end_episode()
         self.root.end_episode()
@@ -162,20 +183,28 @@ class _PrimitiveController:
         self.agent = agent
         self.judges = _check_judges({'tactician': judge}, ('tactician',))
         self.judge = self.judges.get('tactician')
+        self._closed = None
 
     def act(self, tick: int, episode: int, obs, step) -> Tuple[Optional[int], List[object]]:
+        if step.done and self._closed == int(step.episode):
+            return None, []
         if self.judge is not None:
             self.judge.on_step(step)
         verdicts: List[object] = []
         self.agent.observe(tick, episode, obs, step)
         if step.done:
+            self._closed = int(step.episode)
             self.agent.end_episode()
             return None, verdicts
         command = _decide(self.judge, self.agent, self.agent.propose(obs, tick, episode),
                           verdicts)
         return command, verdicts
 
-    def end_episode(self, *args, **kwargs) -> None:
+    def end_episode(self, tick=None, episode=None, obs=None, step=None) -> None:
+        """Close the episode: ``act`` on its done step (once), else just reset."""
+        if step is not None and step.done:
+            self.act(int(step.tick), int(step.episode), obs, step)
+            return
         self.agent.end_episode()
 
 

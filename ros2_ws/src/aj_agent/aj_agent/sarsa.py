@@ -26,7 +26,7 @@ import numbers
 import os
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Optional, Tuple, Union
+from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -89,21 +89,31 @@ class Sarsa:
         self._epsilon = float(config.epsilon)
 
     # -- policy -------------------------------------------------------------------------------
-    def greedy_action(self, s: int) -> int:
-        """An action of maximal Q in state s; ties broken at random (one draw if tied)."""
+    def greedy_action(self, s: int, allowed: Optional[Sequence[int]] = None) -> int:
+        """An action of maximal Q in state s (among ``allowed``, if given); ties broken at
+        random (one draw, only if tied)."""
         row = self.q[s]
-        best = row.max()
-        ties = np.flatnonzero(row == best)
+        if allowed is None:
+            ties = np.flatnonzero(row == row.max())
+        else:
+            values = row[list(allowed)]
+            ties = np.asarray(allowed)[np.flatnonzero(values == values.max())]
         if len(ties) == 1:
             return int(ties[0])
         return int(ties[self.rng.integers(len(ties))])
 
-    def select(self, s: int) -> int:
-        """Epsilon-greedy action in state s (Table 1: epsilon 0.05)."""
+    def select(self, s: int, allowed: Optional[Sequence[int]] = None) -> int:
+        """Epsilon-greedy action in state s (Table 1: epsilon 0.05).
+
+        ``allowed`` restricts the choice to some actions (e.g. the options whose initiation
+        set holds s); exploration is then uniform over them.
+        """
         epsilon = 0.0 if self.greedy else self._epsilon
         if self.rng.random() < epsilon:
-            return int(self.rng.integers(self.n_actions))
-        return self.greedy_action(s)
+            if allowed is None:
+                return int(self.rng.integers(self.n_actions))
+            return int(allowed[self.rng.integers(len(allowed))])
+        return self.greedy_action(s, allowed)
 
     def value(self, s: int) -> float:
         """Greedy value max_a Q(s, a) (the bootstrap of a truncated transition)."""

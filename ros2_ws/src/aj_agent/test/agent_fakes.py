@@ -98,9 +98,10 @@ def run_episodes(controller, env, episodes):
         obs, step = env.reset()
         collisions = 0
         while True:
-            command, _ = controller.act(step.tick, step.episode, obs, step)
-            if step.done:
+            if step.done:  # as aj_bringup.batch does
+                controller.end_episode(step.tick, step.episode, obs, step)
                 break
+            command, _ = controller.act(step.tick, step.episode, obs, step)
             obs, step = env.step(command)
             collisions += step.collisions
         results.append((step.tick, collisions))

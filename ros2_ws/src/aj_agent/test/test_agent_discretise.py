@@ -78,3 +78,16 @@ def test_settings_roundtrip_and_validation():
             MotionDiscretiser(bad)
     with pytest.raises(ValueError, match='100'):
         RootDiscretiser((25.0, 100.0))
+
+
+def test_strategist_landmark_cells():
+    d = StrategistDiscretiser((), landmark_cell=3.0, landmark_cells=2)
+    assert d.n_states == 4 * 4 * 6
+    assert d.encode(Obs(recharge=(0.0, -0.1)), 1) == ((2 * 4 + 1) * 6 + 1, 'P1|L0,-1')
+    assert d.encode(Obs(recharge=(-2.9, 2.99)), 255)[1] == 'P-|L-1,0'
+    assert d.encode(Obs(recharge=(30.0, -30.0)), 0)[1] == 'P0|L1,-2'  # clipped
+    both = StrategistDiscretiser((4.0,), landmark_cell=5.0, landmark_cells=1)
+    assert both.encode(Obs((5.0, 1.0, 1.0, 5.0), recharge=(1.0, -1.0)), 2)[1] == 'P2|1,0,0,1|L0,-1'
+    assert len({both.index(Obs((a, b, 1, 1), recharge=(x, y)), p)
+                for a in (1, 5) for b in (1, 5) for x in (-1, 1) for y in (-1, 1)
+                for p in range(6)}) == 4 * 4 * 6

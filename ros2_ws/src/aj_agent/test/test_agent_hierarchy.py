@@ -290,3 +290,14 @@ def test_save_load_all_levels(tmp_path):
 def test_hierarchy_config_requires_shared_option_gamma():
     with pytest.raises(ValueError, match='gamma'):
         HierarchyConfig(root=RootConfig(sarsa=SarsaConfig(gamma=0.5))).validate()
+
+
+def test_strategist_offers_only_strategies_whose_subgoal_does_not_hold():
+    s = explore_strategist(battery=False)
+    corner = Obs((0.2, 5.0, 5.0, 0.3), (0.0, 0.1))  # stationary in the upper-left corner
+    assert s.available(corner) == (RIGHT, DOWN)
+    assert s.available(Obs((0.2, 5.0, 5.0, 0.3), (0.0, 0.5))) is None  # moving: all
+    chosen = {s.propose(corner, k, 0).action for k in range(200)}
+    assert chosen == {RIGHT, DOWN}
+    unmasked = Strategist(StrategistConfig(mask_satisfied=False), np.random.default_rng(0))
+    assert unmasked.available(corner) is None

@@ -1,0 +1,455 @@
+"""Tick synchronisation of the agent nodes: pure logic, no rclpy, no messages.
+
+Each agent node is a thin rclpy shell around one *driver* of this module. The driver takes the
+node's inputs as plain values (sensor readings with their stamps, step events, decisions of the
+other levels, verdicts), calls the level's core handlers in the order of the tick protocol
+(:mod:`aj_agent.hierarchy`) and returns what the node must publish, as :class:`Out` records.
+Keeping this logic here lets the tests drive the drivers with shuffled message orders and check
+that the decisions equal the batch runner's.
+
+Lockstep (default). A driver processes tick k only once it holds every input of tick k:
+
+* the step event of tick k (``step``; its header stamp is the sim time t_k of the tick),
+* the sensor readings stamped exactly t_k (``scan``, ``velocity``, ``recharge`` as the level
+  needs them; the battery level [%] is the step event's ``battery`` field, exact where the
+  BatteryState percentage is rounded) -- exact-stamp match, so a reading of another moment
+  never enters a decision,
+* when the level is judged: the verdict of its previous decision (the judge node publishes it
+  before it passes the judged action on), because the learner updates the executed and the
+  proposed action of that decision (Section III.A) before it decides again,
+* for the tactician after a termination: the strategy chosen for tick k; for the strategist
+  after a hand-back: the root option for tick k; for the strategist and root: the status
+  message of tick k from the level below.
+
+Inputs may arrive in any order (DDS gives no order between topics); ticks are processed in
+(episode, tick) order, so the decisions do not depend on the arrival order. A verdict that never
+comes (a judge rejected the proposal) is given up on once a later step event has arrived: the
+env has then moved on with its last command.
+
+Realtime. The primitive-level drivers decide on the node's 1 s sim-time timer
+(:meth:`PrimitiveDriver.on_timer`) with the newest step event and the newest reading of each
+sensor (depth 1: newer replaces older, as in the paper's queue threading, Section IV.A); step
+events in between are dropped, except a ``done`` step, which always closes its episode. The
+strategist and root react to their status messages with the newest readings. Nobody waits for a
+verdict: one that has arrived is used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional, Tuple
+
+from aj_agent.agents import REASON_EPISODE_END
+
+SENSORS = ('scan', 'velocity', 'recharge', 'battery')
+#: Sensor stamps kept per kind (older ones are dropped first).
+MAX_STAMPS = 256
+#: Step events / statuses / decisions kept waiting at most (older are dropped).
+MAX_PENDING = 1024
+
+
+@dataclass(frozen=True)
+class Out:
+    """Something the node must publish: ``kind`` 'proposed' (a Proposal) or 'status' (a
+    Termination), stamped with the sim time ``stamp`` [ns] of the tick it belongs to."""
+
+    kind: str
+    payload: Any
+    stamp: int
+
+
+def stamp_ns(sec: int, nanosec: int) -> int:
+    """A builtin_interfaces/Time as integer nanoseconds."""
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+class ObservationAssembler:
+    """Sensor readings by stamp; an Observation once every needed reading of a stamp is held.
+
+    Readings: ``scan`` -> ranges (up, right, down, left) [m]; ``velocity`` -> (vx, vy) [m/s];
+    ``recharge`` -> (dx, dy) [m]; ``battery`` -> level [%] (from the step event). Kinds a level
+    does not need are filled with neutral values (ranges 0, velocity 0, recharge (0, 0),
+    battery 100 %).
+
+    Two ticks can share a stamp: the env resets without advancing its clock, so the last tick
+    of an episode and tick 0 of the next have the same sim time. Readings of one stamp are
+    therefore kept in arrival order (DDS keeps the order within a topic), and the i-th tick
+    with that stamp takes the i-th reading of each kind (``get(stamp, i)``). A repeated tick
+    (the env republishes a tick it got no command for) repeats identical readings, so an index
+    past the end falls back to the last reading only when asked (``lenient``).
+    """
+
+    def __init__(self, needs=SENSORS, max_stamps: int = MAX_STAMPS):
+        unknown = set(needs) - set(SENSORS)
+        if unknown:
+            raise ValueError(f'unknown sensor kinds {sorted(unknown)}; known: {SENSORS}')
+        self.needs = tuple(k for k in SENSORS if k in needs)
+        self.max_stamps = int(max_stamps)
+        self._by_kind: Dict[str, Dict[int, List[Any]]] = {k: {} for k in self.needs}
+        self._newest: Dict[str, Tuple[int, Any]] = {}
+
+    def add(self, kind: str, stamp: int, value) -> None:
+        if kind not in self._by_kind:
+            return  # not needed by this level
+        table = self._by_kind[kind]
+        table.setdefault(int(stamp), []).append(value)
+        if len(table) > self.max_stamps:
+            del table[min(table)]
+        newest = self._newest.get(kind)
+        if newest is None or stamp >= newest[0]:
+            self._newest[kind] = (int(stamp), value)
+
+    def _build(self, values: Dict[str, Any]):
+        from aj_sim.env import Observation
+        return Observation(ranges=tuple(values.get('scan', (0.0, 0.0, 0.0, 0.0))),
+                           velocity=tuple(values.get('velocity', (0.0, 0.0))),
+                           battery=float(values.get('battery', 100.0)),
+                           recharge=tuple(values.get('recharge', (0.0, 0.0))))
+
+    def neutral(self):
+        """An Observation of neutral values (for a decision-free episode end)."""
+        return self._build({})
+
+    def get(self, stamp: int, index: int = 0, lenient: bool = False):
+        """The Observation of the ``index``-th tick stamped ``stamp``, or None while a reading
+        is missing (``lenient``: the last reading of the stamp if there are fewer)."""
+        values = {}
+        for kind in self.needs:
+            readings = self._by_kind[kind].get(int(stamp))
+            if not readings:
+                return None
+            if index >= len(readings) and not lenient:
+                return None
+            values[kind] = readings[min(index, len(readings) - 1)]
+        return self._build(values)
+
+    def newest(self):
+        """The Observation from the newest reading of each kind (realtime), or None."""
+        if any(kind not in self._newest for kind in self.needs):
+            return None
+        return self._build({kind: self._newest[kind][1] for kind in self.needs})
+
+    def prune(self, before: int) -> None:
+        """Forget readings stamped before ``before``."""
+        for table in self._by_kind.values():
+            for stamp in [s for s in table if s < before]:
+                del table[stamp]
+
+
+class _Driver:
+    """Shared bookkeeping: inputs keyed by (episode, tick), verdicts of the level's own
+    decisions, warnings."""
+
+    def __init__(self, core, judged: bool, lockstep: bool, needs):
+        self.core = core
+        self.judged = bool(judged)
+        self.lockstep = bool(lockstep)
+        self.sensors = ObservationAssembler(needs)
+        self._verdicts: Dict[Tuple[int, int], Any] = {}
+        self._last_decision: Optional[Tuple[int, int]] = None
+        self._processed: Optional[Tuple[int, int]] = None   # newest input key taken
+        self._stamp_keys: Dict[int, List[Tuple[int, int]]] = {}  # stamp -> tick keys seen
+        #: Human-readable notes for the node's log (given-up verdicts, dropped inputs).
+        self.warnings: List[str] = []
+        #: Number of decisions published.
+        self.decisions = 0
+
+    def on_sensor(self, kind: str, stamp: int, value) -> List[Out]:
+        self.sensors.add(kind, stamp, value)
+        return self.pump() if self.lockstep else []
+
+    def on_verdict(self, verdict) -> List[Out]:
+        key = (int(verdict.episode), int(verdict.tick))
+        if self.lockstep:
+            self._verdicts[key] = verdict
+            _bound(self._verdicts)
+            return self.pump()
+        if key == self._last_decision:  # realtime: use it at once
+            self.core.on_verdict(verdict)
+        return []
+
+    def _index(self, stamp: int, key) -> int:
+        """Which of the ticks sharing ``stamp`` this one is (see ObservationAssembler)."""
+        keys = self._stamp_keys.setdefault(int(stamp), [])
+        if key not in keys:
+            keys.append(key)
+            keys.sort()
+        return keys.index(key)
+
+    def _readings(self, stamp: int, key, later_input_waiting: bool):
+        """The Observation of tick ``key``; after a later input has arrived, a missing
+        reading is not waited for any longer (a repeated tick, a lost sample)."""
+        index = self._index(stamp, key)
+        obs = self.sensors.get(stamp, index)
+        if obs is None and later_input_waiting:
+            obs = self.sensors.get(stamp, index, lenient=True)
+        return obs
+
+    def _is_old(self, key) -> bool:
+        """A repeated input (the env republishes a tick it got no command for)."""
+        return self._processed is not None and key <= self._processed
+
+    def _verdict_ready(self, later_input_waiting: bool) -> bool:
+        """Apply the verdict of the last decision; False while it must still be waited for."""
+        if not self.judged or self._last_decision is None or not self.lockstep:
+            return True
+        verdict = self._verdicts.pop(self._last_decision, None)
+        if verdict is None:
+            if not later_input_waiting:
+                return False
+            self.warnings.append(f'no verdict for episode {self._last_decision[0]} tick '
+                                 f'{self._last_decision[1]}; learning as if unjudged')
+            self._last_decision = None
+            return True
+        self.core.on_verdict(verdict)
+        return True
+
+    def _taken(self, key, stamp) -> None:
+        """Bookkeeping once the input of ``key`` is taken."""
+        self._processed = key
+        self._last_decision = None
+        for k in [k for k in self._verdicts if k < key]:
+            del self._verdicts[k]
+        self.sensors.prune(stamp)
+        for old in [t for t in self._stamp_keys if t < stamp]:
+            del self._stamp_keys[old]
+
+    def _decided(self, proposal, key, stamp) -> Out:
+        self._last_decision = key
+        self.decisions += 1
+        return Out('proposed', proposal, stamp)
+
+    def pump(self) -> List[Out]:
+        raise NotImplementedError
+
+
+def _bound(table: dict) -> None:
+    while len(table) > MAX_PENDING:
+        del table[min(table)]
+
+
+class PrimitiveDriver(_Driver):
+    """Random and flat actors: step event + sensors of tick k -> proposal of tick k."""
+
+    def __init__(self, core, judged=False, lockstep=True, needs=('scan', 'velocity')):
+        super().__init__(core, judged, lockstep, needs)
+        self._steps: Dict[Tuple[int, int], Tuple[int, Any]] = {}
+
+    def on_step(self, stamp: int, step) -> List[Out]:
+        key = (int(step.episode), int(step.tick))
+        if self._is_old(key):
+            return []
+        self._index(stamp, key)
+        self.sensors.add('battery', stamp, float(step.battery))
+        self._steps[key] = (int(stamp), step)
+        if len(self._steps) > MAX_PENDING:
+            self.warnings.append('too many step events waiting; dropped the oldest')
+            _bound(self._steps)
+        return self.pump() if self.lockstep else []
+
+    def _take(self, key, obs) -> List[Out]:
+        """Run the level on step ``key`` (its inputs are held)."""
+        stamp, step = self._steps.pop(key)
+        self._taken(key, stamp)
+        self.core.observe(int(step.tick), int(step.episode), obs, step)
+        if step.done:
+            self.core.end_episode()
+            return []
+        return [self._decided(self.core.propose(obs, int(step.tick), int(step.episode)), key,
+                              stamp)]
+
+    def _blocked(self) -> bool:
+        """Something of the current tick is still missing (tactician: the strategy)."""
+        return False
+
+    def pump(self) -> List[Out]:
+        out: List[Out] = []
+        while True:
+            out += self._resume()
+            if self._blocked() or not self._steps:
+                break
+            key = min(self._steps)
+            later = len(self._steps) > 1
+            obs = self._readings(self._steps[key][0], key, later)
+            if obs is None or not self._verdict_ready(later):
+                break
+            out += self._take(key, obs)
+        return out
+
+    def _resume(self) -> List[Out]:
+        return []
+
+    def on_timer(self, now: int = 0) -> List[Out]:
+        """Realtime: decide with the newest step event and the newest readings.
+
+        A ``done`` step is never skipped (it closes its episode); other step events older
+        than the newest are dropped (depth-1 semantics).
+        """
+        out: List[Out] = []
+        if self._blocked():
+            return out
+        while True:
+            done = sorted(k for k, (_, step) in self._steps.items() if step.done)
+            if not done:
+                break
+            for key in [k for k in self._steps if k < done[0]]:
+                del self._steps[key]
+            obs = self.sensors.newest() or self.sensors.neutral()
+            out += self._take(done[0], obs)
+        if not self._steps or self._blocked():
+            return out
+        newest = max(self._steps)
+        for key in [k for k in self._steps if k != newest]:
+            del self._steps[key]
+        obs = self.sensors.newest()
+        if obs is None:
+            return out
+        return out + self._take(newest, obs)
+
+
+class TacticianDriver(PrimitiveDriver):
+    """Tactician: like a primitive actor, but a termination waits for the next strategy."""
+
+    def __init__(self, core, judged=False, lockstep=True,
+                 needs=('scan', 'velocity', 'recharge', 'battery')):
+        super().__init__(core, judged, lockstep, needs)
+        self._strategies: Dict[Tuple[int, int], int] = {}
+        self._waiting: Optional[Tuple[Tuple[int, int], int, Any]] = None
+
+    def on_strategy(self, option: int, tick: int, episode: int) -> List[Out]:
+        self._strategies[(int(episode), int(tick))] = int(option)
+        _bound(self._strategies)
+        return self.pump() if self.lockstep else self._resume()
+
+    def _blocked(self) -> bool:
+        return self._waiting is not None
+
+    def _resume(self) -> List[Out]:
+        if self._waiting is None:
+            return []
+        key, stamp, obs = self._waiting
+        option = self._strategies.pop(key, None)
+        if option is None:
+            return []
+        self._waiting = None
+        for k in [k for k in self._strategies if k < key]:
+            del self._strategies[k]
+        self.core.start(option, key[1])
+        return [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]
+
+    def _take(self, key, obs) -> List[Out]:
+        stamp, step = self._steps.pop(key)
+        self._taken(key, stamp)
+        termination = self.core.observe(int(step.tick), int(step.episode), obs, step)
+        out: List[Out] = []
+        if termination is not None:
+            out.append(Out('status', termination, stamp))
+        if step.done:
+            self.core.end_episode()
+            return out
+        if termination is not None:
+            self._waiting = (key, stamp, obs)
+            return out + self._resume()
+        return out + [self._decided(self.core.propose(obs, int(step.tick),
+                                                      int(step.episode)), key, stamp)]
+
+
+class _StatusDriver(_Driver):
+    """Strategist and root: driven by the status messages of the level below."""
+
+    def __init__(self, core, judged, lockstep, needs):
+        super().__init__(core, judged, lockstep, needs)
+        self._statuses: Dict[Tuple[int, int], Tuple[int, Any]] = {}
+        self._waiting = None
+
+    def on_status(self, stamp: int, termination) -> List[Out]:
+        key = (int(termination.episode), int(termination.tick))
+        if self._is_old(key):
+            return []
+        self._index(stamp, key)
+        self._statuses[key] = (int(stamp), termination)
+        _bound(self._statuses)
+        return self.pump()
+
+    def _resume(self) -> List[Out]:
+        return []
+
+    def pump(self) -> List[Out]:
+        out: List[Out] = []
+        while True:
+            out += self._resume()
+            if self._waiting is not None or not self._statuses:
+                break
+            key = min(self._statuses)
+            stamp, termination = self._statuses[key]
+            ending = int(termination.reason) == REASON_EPISODE_END
+            later = len(self._statuses) > 1
+            if ending:  # no decision follows: no readings needed
+                obs = self.sensors.neutral()
+            elif self.lockstep:
+                obs = self._readings(stamp, key, later)
+            else:
+                obs = self.sensors.newest()
+            if obs is None or not self._verdict_ready(later):
+                break
+            del self._statuses[key]
+            self._taken(key, stamp)
+            out += self._take(key, stamp, termination, obs, ending)
+        return out
+
+    def _take(self, key, stamp, termination, obs, ending) -> List[Out]:
+        raise NotImplementedError
+
+
+class StrategistDriver(_StatusDriver):
+    """Strategist: tactician status of tick k (+ root option after a hand-back) -> strategy."""
+
+    def __init__(self, core, judged=False, lockstep=True,
+                 needs=('scan', 'velocity', 'recharge')):
+        super().__init__(core, judged, lockstep, needs)
+        self._root_options: Dict[Tuple[int, int], int] = {}
+
+    def on_root_option(self, option: int, tick: int, episode: int) -> List[Out]:
+        self._root_options[(int(episode), int(tick))] = int(option)
+        _bound(self._root_options)
+        return self.pump()
+
+    def _resume(self) -> List[Out]:
+        if self._waiting is None:
+            return []
+        key, stamp, obs = self._waiting
+        option = self._root_options.pop(key, None)
+        if option is None:
+            return []
+        self._waiting = None
+        for k in [k for k in self._root_options if k < key]:
+            del self._root_options[k]
+        self.core.start_option(option, key[1])
+        return [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]
+
+    def _take(self, key, stamp, termination, obs, ending) -> List[Out]:
+        out: List[Out] = []
+        handback = self.core.on_strategy_end(termination)
+        if handback is not None:
+            out.append(Out('status', handback, stamp))
+        if ending:
+            self.core.end_episode()
+            return out
+        if handback is not None:
+            self._waiting = (key, stamp, obs)
+            return out
+        return out + [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]
+
+
+class RootDriver(_StatusDriver):
+    """Root: strategist hand-back of tick k -> root option of tick k."""
+
+    def __init__(self, core, judged=False, lockstep=True, needs=('battery', 'recharge')):
+        super().__init__(core, judged, lockstep, needs)
+
+    def _take(self, key, stamp, termination, obs, ending) -> List[Out]:
+        self.core.on_option_end(termination)
+        if ending:
+            self.core.end_episode()
+            return []
+        return [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]
