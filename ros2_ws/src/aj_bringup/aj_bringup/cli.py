@@ -176,8 +176,7 @@ def _cmd_replay(args) -> int:
 
 def _cmd_bag(args) -> int:
     from aj_bringup.bag import reindex
-    result = reindex(args.bag)
-    print(result if isinstance(result, str) else f'reindexed {args.bag}')
+    print(reindex(args.bag).summary())
     return 0
 
 
