@@ -189,8 +189,9 @@ class UavEnv:
 
     @property
     def sim_time(self) -> float:
-        """Env clock: substeps integrated since construction times dt [s]."""
-        return self._substeps_total * self._dt
+        """Env clock: substeps integrated since construction times dt [s] (= sim_time_ns / 1e9,
+        so a stamp round trip gives the same float)."""
+        return self.sim_time_ns / 1e9
 
     @property
     def sim_time_ns(self) -> int:
@@ -216,6 +217,11 @@ class UavEnv:
     def battery_level(self) -> float:
         """Battery level [%] (100 when the model is off)."""
         return self._battery.level
+
+    @property
+    def recharging(self) -> bool:
+        """Battery model on and the UAV inside the recharge zone now."""
+        return self._battery.enabled and self._battery.in_zone(self._dyn.x, self._dyn.y)
 
     @property
     def done(self) -> bool:
@@ -281,13 +287,21 @@ class UavEnv:
     # The interval in parts (env node) ----------------------------------------------------------
     def begin_interval(self, direction) -> None:
         """Apply `direction` (0..3) for the next interval."""
+        self._check_direction(direction)
+        self._begin(direction)
+
+    def begin_idle_interval(self) -> None:
+        """An interval without thrust (realtime mode before any command arrived);
+        StepInfo.command is NO_COMMAND unless `set_command` is called during it."""
+        self._begin(None)
+
+    def _begin(self, direction) -> None:
         if self._done:
             raise RuntimeError('the episode is over (or never started): call reset() first')
         if self._in_interval:
             raise RuntimeError('begin_interval() called twice: call end_interval() first')
-        self._check_direction(direction)
         self._dyn.begin_interval(direction)
-        self._command = int(direction)
+        self._command = NO_COMMAND if direction is None else int(direction)
         self._in_interval = True
         self._left = self._n
         self._goal_hit = self._depleted = False
@@ -382,14 +396,13 @@ class UavEnv:
 
     def _make_step(self, reward, truncated) -> StepInfo:
         impacts = tuple(f32(v) for v in self._dyn.impacts)
-        x, y = self._dyn.x, self._dyn.y
         step = StepInfo(
             tick=self._tick, episode=self._episode, command=self._command, reward=float(reward),
             collision=bool(impacts), collisions=len(impacts),
             impact_speed=max(impacts) if impacts else math.nan, impact_speeds=impacts,
             goal_reached=self._goal_hit, battery_depleted=self._depleted,
             battery=f32(self._battery.level),
-            recharging=self._battery.enabled and self._battery.in_zone(x, y),
+            recharging=self.recharging,
             done=self._done, truncated=bool(truncated), sim_time=self.sim_time)
         self._last_step = step
         return step

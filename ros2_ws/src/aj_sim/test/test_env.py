@@ -240,3 +240,13 @@ def test_episode_tally():
     assert tally.fast_collisions == sum(1 for v in speeds if v >= 1.0)
     assert tally.sim_time == pytest.approx(12.0)
     assert env.sim_time_ns == 12_000_000_000
+
+
+def test_idle_interval_has_no_thrust():
+    env = UavEnv(load_world('open_room'))
+    env.reset()
+    env.begin_idle_interval()
+    env.advance(100)
+    _, reward, _, _, info = env.end_interval()
+    assert info['velocity'] == (0.0, 0.0) and info['step'].command == NO_COMMAND
+    assert reward == -1.0
