@@ -214,8 +214,10 @@ class StrategistConfig:
 
     #: SARSA hyper-parameters (gamma per primitive tick; shared with the root).
     sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.99))
-    #: Coarse range bin edges of the strategist's state; empty: no ranges in the state [m].
+    #: Coarse range bin edges of the strategist's state [m].
     range_thresholds: Tuple[float, ...] = (1.5, 4.0, 8.0)
+    #: Put the binned ranges in the state (false: landmark cell and previous strategy only).
+    use_ranges: bool = True
     #: Cell size of the recharge-landmark bearing in the state; 0: not in the state [m].
     landmark_cell: float = 0.0
     #: Landmark cells per half-axis (the bearing is clipped to +- this many cells) [-].
@@ -232,13 +234,14 @@ class StrategistConfig:
 
     def validate(self) -> 'StrategistConfig':
         self.sarsa.validate()
-        if self.range_thresholds:
-            _check_thresholds('range_thresholds', self.range_thresholds)
+        _check_thresholds('range_thresholds', self.range_thresholds)
+        if not isinstance(self.use_ranges, bool):
+            raise ValueError(f'use_ranges: must be a bool, got {self.use_ranges!r}')
         _check_number('landmark_cell', self.landmark_cell, 0.0)
         _check_number('landmark_cells', self.landmark_cells, 1, integer=True)
-        if not self.range_thresholds and self.landmark_cell == 0:
-            raise ValueError('range_thresholds: empty and landmark_cell 0: the strategist '
-                             'would have no state')
+        if not self.use_ranges and self.landmark_cell == 0:
+            raise ValueError('use_ranges: false with landmark_cell 0 leaves the strategist no '
+                             'state')
         if not isinstance(self.mask_satisfied, bool):
             raise ValueError(f'mask_satisfied: must be a bool, got {self.mask_satisfied!r}')
         _check_number('subgoal_range', self.subgoal_range, 0.0, low_open=True)
@@ -648,8 +651,9 @@ class Strategist:
         self.config = config.validate()
         self.rng = _check_rng(rng)
         self.battery = bool(battery)
-        self.discretiser = StrategistDiscretiser(config.range_thresholds, config.landmark_cell,
-                                                 config.landmark_cells)
+        self.discretiser = StrategistDiscretiser(
+            config.range_thresholds if config.use_ranges else (), config.landmark_cell,
+            config.landmark_cells)
         self.table = Sarsa(self.discretiser.n_states, len(DIRECTIONS), config.sarsa, self.rng)
         self._gamma = float(config.sarsa.gamma)
         self.last_verdict = None

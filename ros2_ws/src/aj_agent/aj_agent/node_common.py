@@ -1,0 +1,284 @@
+"""Shared plumbing of the five agent nodes: parameters, subscriptions, publishing, main().
+
+Every agent node is an :class:`AgentNode`: it declares its parameters here (one table, with
+descriptions, units and ranges, all read-only), builds its level's core from a validated config
+dataclass and wraps it in the level's driver (:mod:`aj_agent.sync`, pure logic), then only
+translates messages to driver calls and the driver's outputs back to messages. A bad parameter
+value ends the node at start-up with one ``error:`` line and exit code 2.
+
+Topics (relative; the graph runner puts them in ``/aj`` and remaps ``<level>/proposed`` onto the
+consumer when the level has no judge):
+
+============ ======================================================= ==========================
+node         subscribes                                              publishes
+============ ======================================================= ==========================
+random       step [, tactician/verdict]                              tactician/proposed
+flat         scan, velocity, step [, tactician/verdict]              tactician/proposed
+tactician    scan, velocity, recharge, step, strategy                tactician/proposed,
+             [, tactician/verdict]                                   tactician/status
+strategist   scan, velocity, recharge, step, tactician/status,       strategist/proposed,
+             root_option [, strategist/verdict]                      strategist/status
+root         recharge, step, strategist/status [, root/verdict]      root/proposed
+============ ======================================================= ==========================
+
+Every node subscribes ``step`` (the env waits for all step subscribers before the first
+episode); the battery level of a tick is taken from its step event. Time: the nodes run on sim
+time (``use_sim_time``, set by the runner); in realtime mode the primitive-level node decides on
+a timer of ``command_interval`` seconds of sim time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import re
+import sys
+
+import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+from aj_agent import convert
+from aj_agent.sarsa import SarsaConfig
+from aj_sim import qos
+
+MODES = ('lockstep', 'realtime')
+MAX_SEED = 2 ** 31 - 1
+
+#: Sensor subscriptions in lockstep: reliable, a few deep, so that the reading of a tick is not
+#: replaced by the next one before the callback ran (the env's writer is reliable keep-last-1,
+#: which this matches). Realtime uses the env's depth-1 SENSOR profile (newest only).
+LOCKSTEP_SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+
+
+class ConfigError(ValueError):
+    """A bad parameter value: main() prints it in one line and exits with code 2."""
+
+
+# -- parameter table ---------------------------------------------------------------------------
+#: Ranges of the config fields (inclusive; the dataclass validate() checks open ends, array
+#: contents and cross-field rules). Descriptions come from the dataclasses' field comments.
+FIELD_RANGES = {
+    'alpha': (0.0, 1.0), 'gamma': (0.0, 1.0), 'epsilon': (0.0, 1.0),
+    'stationary_speed': (0.0, 10.0), 'step_cap': (1, 1_000_000),
+    'subgoal_reward': (-1e6, 1e6), 'full_battery': (0.0, 100.0),
+    'recharge_cap': (1, 1_000_000), 'recharge_speed': (0.0, 10.0),
+    'recharge_gain': (0.0, 100.0), 'landmark_cell': (0.0, 100.0), 'landmark_cells': (1, 1000),
+    'subgoal_range': (0.0, 100.0), 'max_strategies': (1, 1_000_000),
+    'report_gamma': (0.0, 1.0), 'command_interval': (1e-3, 3600.0), 'seed': (0, MAX_SEED),
+}
+
+
+def field_comments(cls) -> dict:
+    """Field name -> its ``#:`` comment in the dataclass source (the one-line docs)."""
+    docs, pending = {}, []
+    for line in inspect.getsource(cls).splitlines():
+        stripped = line.strip()
+        if stripped.startswith('#:'):
+            pending.append(stripped[2:].strip())
+            continue
+        match = re.match(r'(\w+)\s*:', stripped)
+        if match and pending:
+            docs[match.group(1)] = ' '.join(pending)
+        pending = []
+    return docs
+
+
+def _descriptor(name, default, description) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=description, read_only=True)
+    limits = FIELD_RANGES.get(name)
+    if limits is not None and isinstance(default, float):
+        d.floating_point_range = [FloatingPointRange(from_value=float(limits[0]),
+                                                     to_value=float(limits[1]), step=0.0)]
+    elif limits is not None and isinstance(default, int) and not isinstance(default, bool):
+        d.integer_range = [IntegerRange(from_value=int(limits[0]), to_value=int(limits[1]),
+                                        step=1)]
+    return d
+
+
+def declare(node: Node, name: str, default, description: str):
+    """Declare one read-only parameter; ConfigError (one line) on a wrong type or range."""
+    param_default = list(default) if isinstance(default, tuple) else default
+    try:
+        value = node.declare_parameter(name, param_default,
+                                       _descriptor(name, default, description)).value
+    except InvalidParameterTypeException:
+        kind = {float: 'a floating-point number (e.g. 1.0)', int: 'an integer',
+                bool: 'true or false', str: 'a string', tuple: 'a list of numbers',
+                list: 'a list of numbers'}[type(default)]
+        raise ConfigError(f'parameter {name}: expected {kind}') from None
+    except ParameterException as exc:
+        raise ConfigError(f'parameter {name}: {" ".join(str(exc).split())}') from None
+    if isinstance(default, tuple):
+        value = tuple(float(v) for v in value)
+    return value
+
+
+def declare_config(node: Node, cls, defaults=None):
+    """Declare one parameter per field of a config dataclass (SarsaConfig fields flattened:
+    alpha, gamma, epsilon) and return the validated config. ConfigError on a bad value."""
+    defaults = defaults if defaults is not None else cls()
+    docs = {**field_comments(SarsaConfig), **field_comments(cls)}
+    values = {}
+    for f in dataclasses.fields(cls):
+        default = getattr(defaults, f.name)
+        if isinstance(default, SarsaConfig):
+            sub = {g.name: declare(node, g.name, getattr(default, g.name), docs[g.name])
+                   for g in dataclasses.fields(SarsaConfig)}
+            values[f.name] = SarsaConfig(**sub)
+        else:
+            values[f.name] = declare(node, f.name, default, docs.get(f.name, f.name))
+    try:
+        return cls(**values).validate()
+    except ValueError as exc:
+        raise ConfigError(f'parameter {" ".join(str(exc).split())}') from None
+
+
+# -- the node ------------------------------------------------------------------------------------
+class AgentNode(Node):
+    """One agent level as a node: parameters -> core -> driver; messages <-> driver calls.
+
+    Subclasses (the ``*_node.py`` modules) give ``level`` (the topic prefix), ``configure()``
+    (declare the level's own parameters, return the driver) and the extra subscriptions.
+    """
+
+    #: Topic prefix: 'tactician' for random / flat / tactician, else the level.
+    topic_level = 'tactician'
+    #: Proposal message type and its conversion ('command' or 'option').
+    proposal_kind = 'command'
+    #: Level code of OptionChoice proposals ('strategist' / 'root').
+    option_level = None
+
+    def __init__(self, name: str, **kwargs):
+        super().__init__(name, **kwargs)
+        try:
+            self.seed = declare(self, 'seed', 0, 'run seed; the generator is '
+                                'component_rng(seed, "<level>") [-]')
+            self.judged = declare(self, 'judged', False, 'a judge sits at this level: wait for '
+                                  'the verdict of tick k before learning from k -> k+1 [-]')
+            self.mode = declare(self, 'mode', 'lockstep', 'lockstep: decide once every input '
+                                'of the tick is held; realtime: decide on a sim-time timer '
+                                'with the newest inputs [-]')
+            if self.mode not in MODES:
+                raise ConfigError(f'parameter mode: must be one of {", ".join(MODES)}, '
+                                  f'got {self.mode!r}')
+            self.command_interval = declare(self, 'command_interval', 1.0,
+                                            'realtime mode: decision period in sim time [s]')
+            self.driver = self.configure()
+        except ConfigError:
+            self.destroy_node()
+            raise
+        from aj_msgs.msg import JudgeVerdict, OptionChoice, PrimitiveCommand, StepEvent
+        from geometry_msgs.msg import TwistStamped, Vector3Stamped
+        from sensor_msgs.msg import LaserScan
+        self._OptionChoice = OptionChoice
+        lockstep = self.mode == 'lockstep'
+        sensor_qos = LOCKSTEP_SENSOR if lockstep else qos.SENSOR
+        needs = self.driver.sensors.needs
+        # Sensors before the step subscription: the env waits for step subscribers only.
+        if 'scan' in needs:
+            self.create_subscription(LaserScan, 'scan', self._on_scan, sensor_qos)
+        if 'velocity' in needs:
+            self.create_subscription(TwistStamped, 'velocity', self._on_velocity, sensor_qos)
+        if 'recharge' in needs:
+            self.create_subscription(Vector3Stamped, 'recharge', self._on_recharge, sensor_qos)
+        if self.judged:
+            self.create_subscription(JudgeVerdict, f'{self.topic_level}/verdict',
+                                     self._on_verdict, qos.COMMAND)
+        proposal_type = PrimitiveCommand if self.proposal_kind == 'command' else OptionChoice
+        self._pub_proposed = self.create_publisher(proposal_type, f'{self.topic_level}/proposed',
+                                                   qos.COMMAND)
+        self._pub_status = None
+        if self.has_status:
+            self._pub_status = self.create_publisher(OptionChoice, f'{self.topic_level}/status',
+                                                     qos.EVENT)
+        self.subscribe_inputs(OptionChoice)
+        self.create_subscription(StepEvent, 'step', self._on_step, qos.EVENT)
+        if not lockstep and self.timer_driven:
+            self.create_timer(self.command_interval, self._on_timer)
+        self.get_logger().info(
+            f'{name}: seed {self.seed}, mode {self.mode}, judged {self.judged}'
+            + self.describe())
+
+    # -- subclass interface -----------------------------------------------------------------
+    #: Publishes a status topic (tactician, strategist).
+    has_status = False
+    #: Decides on the realtime timer (random, flat, tactician).
+    timer_driven = True
+
+    def configure(self):
+        raise NotImplementedError
+
+    def subscribe_inputs(self, option_type) -> None:
+        """Extra subscriptions of the level (strategy, statuses, root option)."""
+
+    def describe(self) -> str:
+        return ''
+
+    # -- callbacks --------------------------------------------------------------------------
+    def _on_scan(self, msg) -> None:
+        self._emit(self.driver.on_sensor('scan', convert.stamp_ns(msg.header.stamp),
+                                         convert.ranges_from_scan(msg)))
+
+    def _on_velocity(self, msg) -> None:
+        self._emit(self.driver.on_sensor('velocity', convert.stamp_ns(msg.header.stamp),
+                                         convert.velocity_from_msg(msg)))
+
+    def _on_recharge(self, msg) -> None:
+        self._emit(self.driver.on_sensor('recharge', convert.stamp_ns(msg.header.stamp),
+                                         convert.recharge_from_msg(msg)))
+
+    def _on_step(self, msg) -> None:
+        stamp = convert.stamp_ns(msg.header.stamp)
+        step = convert.step_info(msg)
+        if hasattr(self.driver, 'on_step'):
+            self._emit(self.driver.on_step(stamp, step))
+        else:
+            self._emit(self.driver.on_sensor('battery', stamp, float(step.battery)))
+
+    def _on_verdict(self, msg) -> None:
+        try:
+            verdict = convert.verdict_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'verdict dropped: {exc}')
+            return
+        self._emit(self.driver.on_verdict(verdict))
+
+    def _on_timer(self) -> None:
+        self._emit(self.driver.on_timer(self.get_clock().now().nanoseconds))
+
+    def _emit(self, outs) -> None:
+        for out in outs:
+            stamp = convert.time_msg(out.stamp)
+            if out.kind == 'status':
+                self._pub_status.publish(convert.termination_to_msg(out.payload, out.stamp))
+            elif self.proposal_kind == 'command':
+                self._pub_proposed.publish(convert.command_from_proposal(out.payload, stamp))
+            else:
+                self._pub_proposed.publish(convert.option_from_proposal(
+                    out.payload, self.option_level, stamp))
+        while self.driver.warnings:
+            self.get_logger().warning(self.driver.warnings.pop(0))
+
+
+def run(node_class, args=None) -> None:
+    """The Jazzy entry point (STYLE.md): init, spin, clean shutdown; exit 2 on a bad parameter."""
+    rclpy.init(args=args)
+    try:
+        node = node_class()
+    except ConfigError as exc:
+        sys.stderr.write('error: ' + ' '.join(str(exc).split()) + '\n')
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)  # SingleThreadedExecutor: the EventsExecutor of this rclpy does not
+    except (KeyboardInterrupt, ExternalShutdownException):  # fire timers in spin()
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
