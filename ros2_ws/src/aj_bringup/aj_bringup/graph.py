@@ -188,7 +188,7 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
         while not runner.done():
             runner.spin(0.05)
             runner.check_nodes()
-        settle(runner, 0.5)  # let the recorder take the last messages
+        settle(runner, 1.0)  # let the recorder take the last messages
     except NodeDied as exc:
         stream.write(f'error: {exc}\n')
         status = 1

@@ -70,7 +70,9 @@ class RunMetrics:
     `on_step` takes any object with the StepEvent fields (tick, episode, reward, impact_speeds,
     battery_depleted, goal_reached, done); tick 0 opens an episode and adds no step. `on_verdict`
     takes a level and any object with the JudgeVerdict fields (episode, overruled, probability,
-    state_key, enabled).
+    state_key, enabled, tick). Events may come in any order (DDS does not order messages across
+    topics, and a late-matched subscriber gets history): a step counts once per (episode, tick),
+    and nothing is derived from the order of arrival except the order of collisions.csv.
     """
 
     def __init__(self, v_safe: float = V_SAFE):
@@ -78,9 +80,9 @@ class RunMetrics:
         self.episodes: dict[int, EpisodeRow] = {}
         self.collisions: list[tuple[int, int, float]] = []
         self._judge: dict[tuple[int, str], _JudgeEpisode] = {}
-        self._judge_states: dict[str, set] = {}
-        self._judge_rows: list[tuple] = []
-        self._last_tick: dict[int, int] = {}
+        #: level -> state key -> first episode the key was judged in
+        self._judge_first: dict[str, dict] = {}
+        self._seen: set = set()
 
     def _row(self, episode: int) -> EpisodeRow:
         row = self.episodes.get(episode)
@@ -92,9 +94,9 @@ class RunMetrics:
         """Count one step event (tick k reports the transition k-1 -> k)."""
         row = self._row(int(step.episode))
         tick = int(step.tick)
-        if tick <= self._last_tick.get(row.episode, -1):
-            return  # a step event published again (lockstep re-send) counts once
-        self._last_tick[row.episode] = tick
+        if (row.episode, tick) in self._seen:
+            return  # a step event received again (re-send, late-match history) counts once
+        self._seen.add((row.episode, tick))
         if tick == 0:
             return
         row.steps += 1
@@ -111,28 +113,38 @@ class RunMetrics:
             row.reached_goal = True
         if step.done:
             row.done = True
-            self._close_judges(row.episode)
 
     def on_verdict(self, level, verdict) -> None:
-        """Count one judge decision of `level` (a name or a JudgeVerdict level constant)."""
+        """Count one judge decision of `level` (a name or a JudgeVerdict level constant); one
+        decision per level, episode and tick."""
         level = level_name(level)
         episode = int(verdict.episode)
+        key = (level, episode, int(verdict.tick))
+        if key in self._seen:
+            return  # received again (late-match history): counts once
+        self._seen.add(key)
         stats = self._judge.setdefault((episode, level), _JudgeEpisode())
         stats.decisions += 1
         stats.probability_sum += f32(verdict.probability)
-        self._judge_states.setdefault(level, set()).add(verdict.state_key)
+        first = self._judge_first.setdefault(level, {})
+        first[verdict.state_key] = min(first.get(verdict.state_key, episode), episode)
         if verdict.overruled:
             stats.interjections += 1
             self._row(episode).interjections += 1
 
-    def _close_judges(self, episode: int) -> None:
-        for level in LEVELS:
-            stats = self._judge.pop((episode, level), None)
-            if stats is None:
+    def judge_rows(self) -> list:
+        """(episode, level, decisions, interjections, mean probability, states) of every
+        finished episode and judged level; states: keys judged up to that episode's end."""
+        done = {row.episode for row in self.finished()}
+        rows = []
+        for (episode, level), stats in sorted(
+                self._judge.items(), key=lambda item: (item[0][0], LEVELS.index(item[0][1]))):
+            if episode not in done:
                 continue
-            mean = stats.probability_sum / stats.decisions
-            self._judge_rows.append((episode, level, stats.decisions, stats.interjections,
-                                     mean, len(self._judge_states.get(level, ()))))
+            states = sum(1 for e in self._judge_first[level].values() if e <= episode)
+            rows.append((episode, level, stats.decisions, stats.interjections,
+                         stats.probability_sum / stats.decisions, states))
+        return rows
 
     def finished(self) -> list[EpisodeRow]:
         """Episodes that ended (goal or step cap), in order."""
@@ -157,7 +169,9 @@ class RunMetrics:
         with open(path, 'w', newline='') as f:
             writer = csv.writer(f, lineterminator='\n')
             writer.writerow(COLLISION_COLUMNS)
-            for episode, tick, speed in self.collisions:
+            # by (episode, tick): the order of arrival is not the order of the run; the sort is
+            # stable, so the bounces of one interval keep their order
+            for episode, tick, speed in sorted(self.collisions, key=lambda c: (c[0], c[1])):
                 if episode in done:
                     writer.writerow((episode + 1, tick, f'{speed:.4f}'))
         paths.append(path)
@@ -165,7 +179,7 @@ class RunMetrics:
         with open(path, 'w', newline='') as f:
             writer = csv.writer(f, lineterminator='\n')
             writer.writerow(JUDGE_COLUMNS)
-            for episode, level, decisions, inter, mean, states in self._judge_rows:
+            for episode, level, decisions, inter, mean, states in self.judge_rows():
                 writer.writerow((episode + 1, level, decisions, inter, f'{mean:.6f}', states))
         paths.append(path)
         if meta is not None:

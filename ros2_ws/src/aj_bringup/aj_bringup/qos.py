@@ -1,14 +1,7 @@
-"""QoS profiles of the graph, named in one place (STYLE.md), and the recorder's matching rules.
+"""The recorder's and replay's QoS rules; the graph's profiles themselves live in aj_sim.qos.
 
-Profiles for publishers and subscribers of the node graph (the same values as `aj_sim.qos`, the
-env node's own module):
-- `COMMAND`: reliable, keep last 10, volatile: commands, proposals, options, verdicts.
-- `EVENT`: reliable, keep last 100, volatile: `step` and `episode` (every one counts).
-- `LATCHED`: reliable, keep last 1, transient local: the `world` markers (late joiners get them).
-- `SENSOR`: keep last 1, volatile, offered reliable so that reliable and best-effort
-  subscribers both match: high-rate state where only the newest matters.
-- `CLOCK`: reliable, keep last 1: rclpy's TimeSource subscribes `/clock` best effort, which a
-  reliable publisher matches.
+The named profiles (`COMMAND`, `EVENT`, `DECISION`, `LATCHED`, `SENSOR`, `CLOCK`) are imported
+from `aj_sim.qos`, the one module that chooses them, and re-exported here for aj_bringup code.
 
 Matching (recorder): a subscription matches a publisher only if it asks for no more than the
 publisher offers (reliable > best effort, transient local > volatile). Like rosbag2, the recorder
@@ -25,16 +18,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
-COMMAND = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.VOLATILE)
-EVENT = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                   durability=DurabilityPolicy.VOLATILE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-SENSOR = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
-CLOCK = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                   durability=DurabilityPolicy.VOLATILE)
+from aj_sim.qos import CLOCK, COMMAND, DECISION, EVENT, LATCHED, SENSOR  # noqa: F401
 
 # Queue of the recorder's (and replay's) endpoints: deep, so a burst is never overwritten.
 RECORD_DEPTH = 1000

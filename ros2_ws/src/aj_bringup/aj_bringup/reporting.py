@@ -26,14 +26,26 @@ def is_experiment(path: str) -> bool:
 
 
 def bag_metrics(bag: str) -> RunMetrics:
-    """Count a recorded run from its bag: `step` events and every level's verdicts."""
+    """Count a recorded run from its bag: `step` events and every level's verdicts.
+
+    The bag holds them in the order they arrived at the recorder, which DDS does not promise
+    to be the order they were sent in; they are counted in protocol order instead: by episode
+    and tick, the verdicts of tick k after step event k.
+    """
     from aj_bringup.bag import read_bag
-    metrics = RunMetrics()
+    events = []
     for topic, msgtype, _, msg in read_bag(bag):
         if msgtype == 'aj_msgs/msg/StepEvent' and topic.endswith('/step'):
-            metrics.on_step(msg)
+            events.append(((int(msg.episode), int(msg.tick), 0), msg))
         elif msgtype == 'aj_msgs/msg/JudgeVerdict':
-            metrics.on_verdict(int(msg.level), msg)
+            events.append(((int(msg.episode), int(msg.tick), 1 + int(msg.level)), msg))
+    events.sort(key=lambda item: item[0])
+    metrics = RunMetrics()
+    for (_, _, kind), msg in events:
+        if kind == 0:
+            metrics.on_step(msg)
+        else:
+            metrics.on_verdict(kind - 1, msg)
     return metrics
 
 

@@ -1,6 +1,7 @@
 """RunMetrics: per-episode measures from step events and verdicts, written as run folders."""
 
 import csv
+import itertools
 import math
 from types import SimpleNamespace as NS
 
@@ -14,8 +15,13 @@ def step(episode, tick, reward=-1.0, speeds=(), depleted=False, goal=False, done
               battery_depleted=depleted, goal_reached=goal, done=done)
 
 
-def verdict(episode, overruled, probability, key='s'):
-    return NS(episode=episode, overruled=overruled, probability=probability, state_key=key)
+def verdict(episode, overruled, probability, key='s', tick=None):
+    tick = next(_ticks) if tick is None else tick
+    return NS(episode=episode, overruled=overruled, probability=probability, state_key=key,
+              tick=tick)
+
+
+_ticks = itertools.count()
 
 
 def read(path):
@@ -68,3 +74,25 @@ def test_repeated_step_event_is_counted_once():
         m.on_step(step(0, 1, reward=-10.0, speeds=(1.0,)))
     m.on_step(step(0, 2, reward=-1.0))
     assert (m.episodes[0].steps, m.episodes[0].ret, m.episodes[0].collisions) == (2, -11.0, 1)
+
+
+def test_arrival_order_does_not_change_the_files(tmp_path):
+    """DDS does not order messages across topics: steps out of order, a verdict after the
+    episode's done step, history again on a late match. The files are those of the run."""
+    events = [('s', step(0, 0, reward=0.0)), ('s', step(0, 1, speeds=(1.5,))),
+              ('v', verdict(0, True, 0.95, 'a')), ('s', step(0, 2, speeds=(2.7, 0.4))),
+              ('v', verdict(0, False, 0.9, 'b')), ('s', step(0, 3, goal=True, done=True)),
+              ('s', step(1, 0, reward=0.0)), ('v', verdict(1, True, 0.8, 'c')),
+              ('s', step(1, 1, done=True))]
+
+    def feed(order, out):
+        m = RunMetrics()
+        for kind, event in order:
+            m.on_step(event) if kind == 's' else m.on_verdict('tactician', event)
+        m.write(str(out))
+        return [(out / n).read_text() for n in ('episodes.csv', 'collisions.csv', 'judge.csv')]
+
+    shuffled = [events[i] for i in (0, 3, 1, 5, 2, 4, 8, 6, 7)] + events[:4]
+    assert feed(events, tmp_path / 'a') == feed(shuffled, tmp_path / 'b')
+    judge = (tmp_path / 'b' / 'judge.csv').read_text().splitlines()
+    assert judge[1:] == ['1,tactician,2,1,0.925000,2', '2,tactician,1,1,0.800000,3']

@@ -31,7 +31,6 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from std_srvs.srv import SetBool
@@ -41,12 +40,11 @@ from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
 from aj_judge.level import BACKUPS, LEVEL_DEFAULTS, LEVELS, UNSAFE_EVENTS, LevelJudge
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
+from aj_sim import qos
 
-#: Proposals, outputs, verdicts and steps: reliable, volatile, deep enough that lockstep never
-#: drops a message (at most a few are in flight per tick).
-DECISION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+#: Proposals, outputs, verdicts and steps: the graph's decision profile (aj_sim.qos: reliable,
+#: transient local, keep last 100), so a late match loses nothing and lockstep never drops.
+DECISION_QOS = qos.DECISION
 
 #: Proposals held while their step events are outstanding; beyond this the oldest is dropped.
 MAX_PENDING = 1000

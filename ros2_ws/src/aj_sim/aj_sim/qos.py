@@ -1,10 +1,13 @@
-"""QoS profiles of the env node's topics, chosen on purpose and named in one place (STYLE.md).
+"""QoS profiles of the graph's topics, chosen on purpose and named in one place (STYLE.md).
 
-- `COMMAND` (subscription `cmd`): reliable, keep last 10, volatile. Every command counts in
-  lockstep; a short queue absorbs a burst (duplicates, a stale command) without losing the
-  current one.
-- `EVENT` (`step`, `episode`): reliable, keep last 100, volatile. Learners, judges and the
-  recorder must see every step event; 100 covers any burst the lockstep protocol can produce.
+- `COMMAND` (`cmd`, every `<level>/proposed`, `<level>/verdict`, `strategy`, `root_option`) and
+  `EVENT` (`step`, `episode`, `<level>/status`): reliable, keep last 1000, *transient local*.
+  Every decision message counts in lockstep, and DDS discovery between two processes can take
+  seconds: a subscriber that matches late (a judge, the runner, the recorder) is still handed
+  the messages it missed, so no first tick is ever lost. Consumers key everything by
+  (episode, tick) and drop repeats, so history received on a late match is harmless. The
+  depth is the writer's history: a reliable keep-last writer drops a sample that a slow reader
+  (the recorder, under load) has not acknowledged once newer ones push it out, so it is deep.
 - `LATCHED` (`world`): reliable, keep last 1, transient local: a late subscriber (a viewer, the
   recorder) still gets the markers, which are published once.
 - `SENSOR` (`scan`, `velocity`, `battery`, `odom`, `recharge`): keep last 1, volatile: only the
@@ -17,10 +20,11 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-EVENT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+DECISION = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+COMMAND = DECISION
+EVENT = DECISION
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
