@@ -205,11 +205,11 @@ class EnvNode(Node):
         self._wait_since = 0.0
         self._start_wall = time.monotonic()
 
-        self._pub_scan = self.create_publisher(LaserScan, 'scan', qos.SENSOR)
-        self._pub_velocity = self.create_publisher(TwistStamped, 'velocity', qos.SENSOR)
-        self._pub_battery = self.create_publisher(BatteryState, 'battery', qos.SENSOR)
-        self._pub_recharge = self.create_publisher(Vector3Stamped, 'recharge', qos.SENSOR)
-        self._pub_odom = self.create_publisher(Odometry, 'odom', qos.SENSOR)
+        self._pub_scan = self.create_publisher(LaserScan, 'scan', qos.SENSOR_PUB)
+        self._pub_velocity = self.create_publisher(TwistStamped, 'velocity', qos.SENSOR_PUB)
+        self._pub_battery = self.create_publisher(BatteryState, 'battery', qos.SENSOR_PUB)
+        self._pub_recharge = self.create_publisher(Vector3Stamped, 'recharge', qos.SENSOR_PUB)
+        self._pub_odom = self.create_publisher(Odometry, 'odom', qos.SENSOR_PUB)
         self._pub_step = self.create_publisher(StepEvent, 'step', qos.EVENT)
         self._pub_episode = self.create_publisher(EpisodeSummary, 'episode', qos.EVENT)
         self._pub_world = self.create_publisher(MarkerArray, 'world', qos.LATCHED)

@@ -10,10 +10,13 @@
   (the recorder, under load) has not acknowledged once newer ones push it out, so it is deep.
 - `LATCHED` (`world`): reliable, keep last 1, transient local: a late subscriber (a viewer, the
   recorder) still gets the markers, which are published once.
-- `SENSOR` (`scan`, `velocity`, `battery`, `odom`, `recharge`): keep last 1, volatile: only the
-  newest state matters (the paper's depth-1 queue). Offered *reliable* so that reliable and
-  best-effort (sensor-data) subscribers both match; a reliable keep-last-1 writer still
-  replaces an unsent sample by the newer one instead of blocking.
+- `SENSOR` (subscribers of `scan`, `velocity`, `battery`, `odom`, `recharge` in realtime mode):
+  reliable, keep last 1, volatile: only the newest state matters (the paper's depth-1 queue).
+- `SENSOR_PUB` (the env's publishers of those topics): reliable, keep last 10, volatile.
+  Reliable so that reliable and best-effort (sensor-data) subscribers both match; a keep-last
+  writer never blocks. Depth 10, not 1: the last tick of an episode and tick 0 of the next
+  share a stamp and are published back to back, and a lockstep reader must get both; each
+  reader still keeps only its own depth (1 for `SENSOR`).
 - `CLOCK` (`/clock`): reliable, keep last 1, volatile; rclpy's TimeSource subscribes it best
   effort, which a reliable publisher matches. Published at the sensor rate, not per substep.
 """
@@ -30,5 +33,8 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+SENSOR_PUB = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

@@ -21,7 +21,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy)
 
-from aj_sim import convert  # noqa: E402
+from aj_sim import convert, qos  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
 from aj_sim.seeding import component_rng  # noqa: E402
@@ -35,9 +35,6 @@ pytestmark = [pytest.mark.graph,
 
 DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -94,12 +91,13 @@ class Driver:
                                     'episode', 'world', 'clock', 'scan_be')}
         for topic, kind in (('scan', LaserScan), ('velocity', TwistStamped),
                             ('battery', BatteryState), ('odom', Odometry),
-                            ('recharge', Vector3Stamped), ('step', StepEvent),
-                            ('episode', EpisodeSummary)):
+                            ('recharge', Vector3Stamped)):
             self.node.create_subscription(kind, topic, self._saver(topic), DEEP)
+        for topic, kind in (('step', StepEvent), ('episode', EpisodeSummary)):
+            self.node.create_subscription(kind, topic, self._saver(topic), qos.EVENT)
         self.node.create_subscription(LaserScan, 'scan', self._saver('scan_be'), BEST_EFFORT)
         self.node.create_subscription(Clock, '/clock', self._saver('clock'), DEEP)
-        self.cmd = self.node.create_publisher(PrimitiveCommand, 'cmd', DEEP)
+        self.cmd = self.node.create_publisher(PrimitiveCommand, 'cmd', qos.COMMAND)
         self.on_step = None
 
     def _saver(self, topic):
@@ -110,7 +108,8 @@ class Driver:
         return save
 
     def subscribe_world(self):
-        self.node.create_subscription(self.MarkerArray, 'world', self._saver('world'), LATCHED)
+        self.node.create_subscription(self.MarkerArray, 'world', self._saver('world'),
+                                      qos.LATCHED)
 
     def spin_until(self, condition, timeout, proc=None):
         deadline = time.monotonic() + timeout
@@ -141,7 +140,7 @@ def wait_matched(driver, proc):
     """Discovery can take several seconds: wait until the env's cmd subscription and step
     publisher have matched ours."""
     ok = driver.spin_until(lambda: driver.cmd.get_subscription_count() >= 1
-                           and driver.node.count_publishers('/aj/step') >= 1, 30.0, proc)
+                           and driver.node.count_publishers('/aj/step') >= 1, 90.0, proc)
     assert ok, 'env and driver did not discover each other'
 
 
@@ -171,7 +170,7 @@ def test_lockstep_topics_match_the_core(tmp_path, driver):
 
         driver.on_step = respond
         wait_matched(driver, proc)
-        assert driver.spin_until(lambda: len(driver.got['episode']) >= EPISODES, 60.0, proc)
+        assert driver.spin_until(lambda: len(driver.got['episode']) >= EPISODES, 120.0, proc)
         driver.subscribe_world()    # a late subscriber still gets the latched markers
         assert driver.spin_until(lambda: driver.got['world'], 20.0, proc)
         n_steps = len(driver.got['step'])
@@ -213,8 +212,7 @@ def test_lockstep_topics_match_the_core(tmp_path, driver):
             assert getattr(got, field) == getattr(step, field), field
         assert got.impact_speed == step.impact_speed or (math.isnan(got.impact_speed)
                                                          and math.isnan(step.impact_speed))
-        if step.done:
-            continue   # the next episode's tick 0 has the same stamp and may replace it
+        # The last tick of an episode and tick 0 of the next share a stamp: both readings come.
         (scan,) = [m for m in scans[('scan', ns)]
                    if convert.ranges_from_scan(m) == obs.ranges] or [None]
         assert scan is not None, f'no scan with the core ranges at {ns} ns'
@@ -320,6 +318,8 @@ def test_bad_parameter_exits_2_with_one_line(param, problem):
     out = subprocess.run([str(EXE), '--ros-args', '-p', param], env=child_env(),
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 2
-    lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
+    # Fast DDS may print transport diagnostics of its own (RTPS_...); ours is one line.
+    lines = [line for line in (out.stdout + out.stderr).splitlines()
+             if line.strip() and 'RTPS_' not in line]
     assert len(lines) == 1 and 'error: parameter ' in lines[0] and problem in lines[0], lines
     assert 'Traceback' not in out.stderr

@@ -8,7 +8,6 @@ from aj_sim.directions import LEFT, RIGHT
 from aj_sim.env import UavEnv
 from aj_sim.world import load_world
 
-from conftest import make_world
 
 
 def test_off_by_default_reads_100():
@@ -45,7 +44,7 @@ def test_depletion_event_hold_and_rewards():
     assert info['cost'] == 0   # the event counts once; later intervals are still -10
 
 
-def test_recharge_numbers_and_cap():
+def test_recharge_numbers_and_cap(make_world):
     world = make_world(start=(12.5, 12.5), recharge=((12.5, 12.5), 5.0))
     env = UavEnv(world, SimConfig(battery=True, battery_initial=50.0, recharge_rate=5.0))
     env.reset()

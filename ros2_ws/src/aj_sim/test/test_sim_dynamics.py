@@ -10,7 +10,6 @@ from aj_sim.dynamics import Dynamics
 from aj_sim.env import UavEnv
 from aj_sim.seeding import component_rng
 
-from conftest import make_world
 
 A = 0.25 / 0.42  # 0.595238... m/s^2
 INTEGRATORS = [('substep', 100.0), ('substep', 1.0), ('exact', 100.0), ('exact', 1.0)]
@@ -69,7 +68,7 @@ def test_speed_never_exceeds_v_max_when_turning(big_world, integrator, rate):
 
 
 @pytest.mark.parametrize('integrator,rate', INTEGRATORS)
-def test_bounce_reverses_normal_keeps_tangential(integrator, rate):
+def test_bounce_reverses_normal_keeps_tangential(integrator, rate, make_world):
     # No thrust: v = (2.0, 0.5) towards a wall whose inflated face is 1.0 m ahead.
     world = make_world(walls=[(10.0, 0.0, 11.0, 20.0)], start=(8.8, 5.0))
     dyn = Dynamics(world, SimConfig(integrator=integrator, physics_rate=rate,
@@ -85,7 +84,7 @@ def test_bounce_reverses_normal_keeps_tangential(integrator, rate):
 
 
 @pytest.mark.parametrize('restitution', [0.0, 0.5, 1.0])
-def test_bounce_under_thrust_exact(restitution):
+def test_bounce_under_thrust_exact(restitution, make_world):
     # From rest, 0.5 m from the face, thrust into the wall: contact speed sqrt(2 a d).
     world = make_world(walls=[(10.0, 0.0, 11.0, 20.0)], start=(9.3, 5.0))
     env = UavEnv(world, SimConfig(integrator='exact', restitution=restitution))
@@ -108,7 +107,7 @@ def test_bounce_under_thrust_exact(restitution):
         assert info['velocity'][0] == 0.0 and info['position'][0] == 9.8
 
 
-def test_repeated_bounces_decay_by_restitution_then_rest():
+def test_repeated_bounces_decay_by_restitution_then_rest(make_world):
     # Thrusting into a wall: each rebound returns at the speed it left with (exact ballistics),
     # so successive impact speeds fall by the restitution factor until resting contact.
     world = make_world(walls=[(10.0, 0.0, 11.0, 20.0)], start=(5.0, 5.0))
@@ -129,7 +128,7 @@ def test_repeated_bounces_decay_by_restitution_then_rest():
 @pytest.mark.parametrize('integrator', ['substep', 'exact'])
 @pytest.mark.parametrize('rate', [1.0, 2.0, 10.0, 100.0, 1000.0])
 @pytest.mark.parametrize('body_radius', [0.0, 0.2])
-def test_no_tunnelling_through_thin_wall(integrator, rate, body_radius):
+def test_no_tunnelling_through_thin_wall(integrator, rate, body_radius, make_world):
     # A 0.05 m wall; after reaching 3 m/s the UAV covers 3 m per interval at 1 Hz.
     wall = (20.0, 0.0, 20.05, 20.0)
     world = make_world(walls=[wall], start=(2.0, 12.5), goal=(24.0, 1.0, 24.9, 2.0),
@@ -150,7 +149,7 @@ def test_no_tunnelling_through_thin_wall(integrator, rate, body_radius):
 
 @pytest.mark.parametrize('integrator', ['substep', 'exact'])
 @pytest.mark.parametrize('rate', [1.0, 100.0])
-def test_random_flight_never_overlaps_a_wall(integrator, rate):
+def test_random_flight_never_overlaps_a_wall(integrator, rate, make_world):
     world = make_world(walls=[(5.0, 0.0, 5.05, 10.0), (5.0, 12.0, 5.05, 25.0),
                               (10.0, 4.0, 20.0, 4.05), (12.0, 8.0, 12.4, 20.0)],
                        start=(2.0, 2.0))
@@ -171,7 +170,7 @@ def test_random_flight_never_overlaps_a_wall(integrator, rate):
     assert env.stats['stalls'] == 0
 
 
-def test_exact_and_substep_agree():
+def test_exact_and_substep_agree(make_world):
     world = make_world(walls=[(12.0, 0.0, 12.2, 20.0)], start=(2.0, 12.0))
     commands = [RIGHT] * 6 + [UP] * 2 + [RIGHT] * 3 + [DOWN] * 4 + [LEFT] * 5 + [UP] * 3
     runs = {}
@@ -198,7 +197,7 @@ def test_exact_and_substep_agree():
     assert errors[('substep', 1000.0)] < errors[('substep', 100.0)] / 3   # converges
 
 
-def test_exact_independent_of_chunk_size():
+def test_exact_independent_of_chunk_size(make_world):
     world = make_world(walls=[(12.0, 0.0, 12.2, 20.0), (0.0, 16.0, 10.0, 16.1)],
                        start=(2.0, 12.0))
     rng = component_rng(7, 'random')
@@ -222,7 +221,7 @@ def test_drag_slows_substep_flight(big_world):
     assert info['velocity'][0] == pytest.approx(A / 0.5, rel=1e-3)
 
 
-def test_sliding_along_a_wall_is_not_a_collision():
+def test_sliding_along_a_wall_is_not_a_collision(make_world):
     # Resting against a wall on the left (thrust LEFT), then sliding up along it with UP.
     world = make_world(walls=[(0.0, 0.0, 1.0, 25.0)], start=(1.2, 2.0))
     for integrator in ('substep', 'exact'):

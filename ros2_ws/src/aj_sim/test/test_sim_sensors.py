@@ -8,7 +8,6 @@ from aj_sim.env import UavEnv
 from aj_sim.sensors import RangeSensor
 from aj_sim.world import load_world
 
-from conftest import make_world
 
 
 def test_open_room_ranges_at_start():
@@ -39,7 +38,7 @@ def test_building_ranges_at_start():
                           pytest.approx(1.8))
 
 
-def test_walls_beside_the_beam_do_not_count_but_grazing_does():
+def test_walls_beside_the_beam_do_not_count_but_grazing_does(make_world):
     world = make_world(walls=[(3.0, 5.0, 4.0, 6.0), (1.0, 8.0, 2.0, 9.0)], start=(2.0, 2.0))
     s = RangeSensor(world, 0.0, 50.0)
     up, right, down, left = s.ranges(2.0, 2.0)
@@ -54,7 +53,7 @@ def test_ranges_capped_at_max_range(big_world):
     assert obs.ranges == (20.0, 20.0, 20.0, pytest.approx(4.8))
 
 
-def test_range_zero_at_contact():
+def test_range_zero_at_contact(make_world):
     world = make_world(walls=[(5.0, 0.0, 6.0, 20.0)], start=(4.8, 2.0))
     obs, _ = UavEnv(world).reset()
     assert obs.ranges[1] == pytest.approx(0.0, abs=1e-12)

@@ -12,7 +12,6 @@ from aj_sim.env import NO_COMMAND, Observation, StepInfo, UavEnv
 from aj_sim.seeding import component_rng
 from aj_sim.world import load_world
 
-from conftest import make_world
 
 A = 0.25 / 0.42
 INFO_KEYS = {'tick', 'position', 'velocity', 'impact_speeds', 'collisions', 'collision',
@@ -59,7 +58,7 @@ def test_reward_minus_ten_on_collision():
     assert info.impact_speed == pytest.approx(math.sqrt(2 * A * 1.8), abs=1e-3)
 
 
-def test_goal_reward_terminates_mid_interval():
+def test_goal_reward_terminates_mid_interval(make_world):
     world = make_world(size=(10.0, 10.0), start=(2.0, 8.0), goal=(2.5, 7.5, 3.0, 8.5),
                        recharge=((5.0, 5.0), 0.5))
     env = UavEnv(world)
@@ -77,7 +76,7 @@ def test_goal_reward_terminates_mid_interval():
         env.step(RIGHT)
 
 
-def test_goal_takes_precedence_over_collision():
+def test_goal_takes_precedence_over_collision(make_world):
     # Goal strip along the wall: the bounce and the goal happen in the same interval.
     world = make_world(size=(10.0, 10.0), start=(2.0, 8.0), goal=(9.7, 0.0, 10.0, 10.0),
                        recharge=((5.0, 5.0), 0.5))
@@ -204,7 +203,7 @@ def test_velocity_observation_and_recharge_vector():
     assert obs.recharge == (pytest.approx(3.0), pytest.approx(-3.0 + 0.5 * A))
 
 
-def test_env_checks_world_against_its_body_radius():
+def test_env_checks_world_against_its_body_radius(make_world):
     world = make_world(walls=[(5.0, 0.0, 5.2, 10.0), (5.0, 10.5, 5.2, 25.0)])   # 0.5 m door
     UavEnv(world, SimConfig(body_radius=0.2))
     with pytest.raises(ValueError, match='goal: .*unreachable'):
