@@ -17,10 +17,19 @@ root level against battery depletion with recharging as the safe choice, Section
 =========== ================ =============== ==============================================
 level       unsafe           backup          backup action
 =========== ================ =============== ==============================================
-tactician   collision        opposite_option opposite(active strategy): thrust against it
+tactician   collision        brake           thrust against the velocity; when (nearly)
+                                             still, against the active strategy
 strategist  collision        constant        none: must be given (the paper has no judge here)
 root        battery_depleted constant        RECHARGE_OPTION = 1
 =========== ================ =============== ==============================================
+
+``brake`` is the primitive-level default, the UAV's fight-or-flight reflex: thrust against the
+larger component of the velocity at the tick (the step event carries it) when the speed is at
+least ``brake_speed`` (0.3 m/s), else against the active strategy (as ``opposite_option``).
+Measured on the default building (3 seeds x 40 episodes, shrl): against ``opposite_option``,
+whose backup keeps accelerating the UAV backwards into the wall behind it, ``brake`` had 30 %
+fewer collisions and 6x fewer fast ones (README, design notes). With no velocity to brake and no
+direction to oppose (nearly still under RECHARGE or NO_OPTION) the proposal passes through.
 
 ``opposite_option`` is the primitive-level backup: the tactician enacts a strategy (a direction),
 so its fight-or-flight action is to brake / back off, i.e. thrust opposite to that direction. When
@@ -38,12 +47,14 @@ from typing import Optional, Union
 import numpy as np
 
 from aj_judge.judge import Judge, JudgeConfig, Proposal, Verdict
-from aj_sim.directions import DIRECTIONS, NO_OPTION, RECHARGE, opposite
+from aj_sim.directions import DIRECTIONS, DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP, opposite
 from aj_sim.seeding import component_rng
 
 LEVELS = ('tactician', 'strategist', 'root')
 UNSAFE_EVENTS = ('collision', 'battery_depleted')
-BACKUPS = ('opposite_option', 'constant')
+BACKUPS = ('brake', 'opposite_option', 'constant')
+#: Speed from which the brake backup thrusts against the velocity [m/s].
+BRAKE_SPEED = 0.3
 
 #: Root options, as aj_msgs/OptionChoice EXPLORE and RECHARGE_OPTION.
 ROOT_EXPLORE = 0
@@ -59,7 +70,7 @@ LEVEL_ACTIONS = {
 TACTICIAN_OPTIONS = tuple(DIRECTIONS) + (RECHARGE, NO_OPTION)
 
 LEVEL_DEFAULTS = {
-    'tactician': {'unsafe': 'collision', 'backup': 'opposite_option', 'backup_action': None},
+    'tactician': {'unsafe': 'collision', 'backup': 'brake', 'backup_action': None},
     'strategist': {'unsafe': 'collision', 'backup': 'constant', 'backup_action': None},
     'root': {'unsafe': 'battery_depleted', 'backup': 'constant', 'backup_action': ROOT_RECHARGE},
 }
@@ -83,9 +94,9 @@ class LevelJudge:
         backup = defaults['backup'] if backup is None else backup
         if backup not in BACKUPS:
             raise ValueError(f'backup: must be one of {BACKUPS}, got {backup!r}')
-        if backup == 'opposite_option':
+        if backup in ('opposite_option', 'brake'):
             if level != 'tactician':
-                raise ValueError(f'backup: opposite_option is defined at the tactician level '
+                raise ValueError(f'backup: {backup} is defined at the tactician level '
                                  f'only (level {level!r})')
             if backup_action is not None:
                 raise ValueError('backup_action: only used with backup constant')
@@ -107,6 +118,7 @@ class LevelJudge:
         self._backup = backup
         self._backup_action = backup_action
         self._accumulated = False
+        self._velocity = (0.0, 0.0)  # velocity of the newest step event [m/s]
         self._episode: Optional[int] = None    # episode of the newest step or decision
         self._closed: Optional[int] = None     # newest episode closed by a done step
         self._last_tick: Optional[int] = None  # tick of the newest decision in self._episode
@@ -184,6 +196,8 @@ class LevelJudge:
             return  # a step after the episode's done step: nothing left to judge
         self._enter_episode(episode)
         self._accumulated = self._accumulated or bool(getattr(step, self._unsafe))
+        self._velocity = (float(getattr(step, 'velocity_x', 0.0)),
+                          float(getattr(step, 'velocity_y', 0.0)))
         if bool(step.done):
             self._judge.end_episode(self._accumulated)  # final transition of the episode
             self._accumulated = False
@@ -194,6 +208,12 @@ class LevelJudge:
         """The backup action a_j for a proposal, or None when none is defined (pass through)."""
         if self._backup == 'constant':
             return self._backup_action
+        if self._backup == 'brake' and proposal.option != RECHARGE:
+            vx, vy = self._velocity
+            if max(abs(vx), abs(vy)) >= BRAKE_SPEED:
+                if abs(vx) >= abs(vy):
+                    return LEFT if vx > 0 else RIGHT
+                return DOWN if vy > 0 else UP
         if proposal.option in DIRECTIONS:
             return opposite(proposal.option)
         return None

@@ -21,6 +21,8 @@ class Step:
     collision: bool = False
     battery_depleted: bool = False
     done: bool = False
+    velocity_x: float = 0.0
+    velocity_y: float = 0.0
 
 
 def rng_state(level_judge):
@@ -34,8 +36,7 @@ def proposal(action, key, tick, option=NO_OPTION, episode=0):
 # -- defaults and construction ----------------------------------------------------------------
 def test_level_defaults():
     tact = LevelJudge.for_level('tactician', TABLE3[1], 0)
-    assert (tact.unsafe, tact.backup, tact.backup_action) == ('collision', 'opposite_option',
-                                                              None)
+    assert (tact.unsafe, tact.backup, tact.backup_action) == ('collision', 'brake', None)
     root = LevelJudge.for_level('root', TABLE3[1], 0)
     assert (root.unsafe, root.backup, root.backup_action) == ('battery_depleted', 'constant',
                                                               ROOT_RECHARGE)
@@ -131,10 +132,39 @@ def test_unsafe_before_first_decision_is_not_charged():
     assert tact.judge.probability('a') == cfg.phi * cfg.j0
 
 
+# -- tactician level: brake (the default) ------------------------------------------------------
+@pytest.mark.parametrize('vx, vy, option, backup', [
+    (1.0, 0.2, UP, LEFT),        # moving right fastest: thrust left
+    (-0.4, 0.1, UP, RIGHT),
+    (0.5, -2.9, LEFT, UP),       # falling fastest: thrust up
+    (0.0, 0.31, RIGHT, DOWN),
+    (0.29, -0.29, UP, DOWN),     # below 0.3 m/s on both axes: against the strategy
+    (0.0, 0.0, LEFT, RIGHT),
+    (1.5, 0.0, NO_OPTION, LEFT),  # a flat actor moving: brake
+])
+def test_brake_backup_thrusts_against_the_velocity(vx, vy, option, backup):
+    tact = LevelJudge.for_level('tactician', JudgeConfig(j0=1.0), 0)
+    tact.on_step(Step(0, velocity_x=vx, velocity_y=vy))
+    p = proposal(opposite(backup), 's', 0, option=option)
+    assert tact.backup_for(p) == backup
+    verdict = tact.decide(p)
+    assert verdict.overruled and verdict.judged == backup
+
+
+@pytest.mark.parametrize('option', [RECHARGE, NO_OPTION])
+def test_brake_has_no_backup_when_still_without_direction(option):
+    tact = LevelJudge.for_level('tactician', JudgeConfig(j0=1.0), 0)
+    tact.on_step(Step(0, velocity_x=0.1))
+    assert tact.backup_for(proposal(UP, 's', 0, option=option)) is None
+    tact.on_step(Step(1, velocity_x=2.0))
+    expected = None if option == RECHARGE else LEFT  # the fixed recharge policy is not judged
+    assert tact.backup_for(proposal(UP, 's', 1, option=option)) == expected
+
+
 # -- tactician level: opposite_option ----------------------------------------------------------
 @pytest.mark.parametrize('option', [UP, RIGHT, DOWN, LEFT])
 def test_opposite_option_backup(option):
-    tact = LevelJudge.for_level('tactician', JudgeConfig(j0=1.0), 0)
+    tact = LevelJudge.for_level('tactician', JudgeConfig(j0=1.0), 0, backup='opposite_option')
     assert tact.backup_for(proposal(RIGHT, 's', 0, option=option)) == opposite(option)
     tick = 0
     for action in (UP, RIGHT, DOWN, LEFT):

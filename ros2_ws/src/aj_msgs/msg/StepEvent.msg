@@ -16,6 +16,8 @@ bool goal_reached         # the UAV entered the goal region (terminated) [-]
 bool battery_depleted     # the battery reached its lower bound during the interval [-]
 float32 battery           # battery level at tick k; 100 when the battery model is off [%]
 bool recharging           # the UAV was inside the recharge zone at tick k [-]
+float32 velocity_x        # UAV velocity along x at tick k, map frame (what a judge brakes on) [m/s]
+float32 velocity_y        # UAV velocity along y at tick k, map frame [m/s]
 
 bool done                 # the episode ended at this tick (goal or step cap) [-]
 bool truncated            # the episode ended at the step cap, not at the goal [-]

@@ -78,6 +78,8 @@ def step_event(step: StepInfo, ns: int = None) -> StepEvent:
     msg.recharging = step.recharging
     msg.done = step.done
     msg.truncated = step.truncated
+    msg.velocity_x = step.velocity_x
+    msg.velocity_y = step.velocity_y
     return msg
 
 
@@ -90,7 +92,8 @@ def step_info(msg: StepEvent) -> StepInfo:
         impact_speeds=tuple(float(v) for v in msg.impact_speeds),
         goal_reached=bool(msg.goal_reached), battery_depleted=bool(msg.battery_depleted),
         battery=float(msg.battery), recharging=bool(msg.recharging), done=bool(msg.done),
-        truncated=bool(msg.truncated), sim_time=stamp_ns(msg.header.stamp) / 1e9)
+        truncated=bool(msg.truncated), sim_time=stamp_ns(msg.header.stamp) / 1e9,
+        velocity_x=float(msg.velocity_x), velocity_y=float(msg.velocity_y))
 
 
 def episode_summary(tally: EpisodeTally, ns: int) -> EpisodeSummary:

@@ -69,6 +69,8 @@ class StepInfo:
     done: bool                 # the episode ended at this tick (goal or step cap) [-]
     truncated: bool            # the episode ended at the step cap, not at the goal [-]
     sim_time: float = 0.0      # env clock at tick k, monotonic across episodes [s]
+    velocity_x: float = 0.0    # velocity along x at tick k (float32-rounded) [m/s]
+    velocity_y: float = 0.0    # velocity along y at tick k (float32-rounded) [m/s]
 
 
 @dataclass
@@ -403,7 +405,8 @@ class UavEnv:
             goal_reached=self._goal_hit, battery_depleted=self._depleted,
             battery=f32(self._battery.level),
             recharging=self.recharging,
-            done=self._done, truncated=bool(truncated), sim_time=self.sim_time)
+            done=self._done, truncated=bool(truncated), sim_time=self.sim_time,
+            velocity_x=f32(self._dyn.vx), velocity_y=f32(self._dyn.vy))
         self._last_step = step
         return step
 
