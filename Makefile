@@ -8,8 +8,10 @@ ACTIVATE := . ros2_ws/activate.sh
 # Loopback only, and a DDS domain of this run's own unless the caller chose one.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 RUN_OUT ?= runs/main
-RUN_EPISODES ?= 20
+RUN_EPISODES ?= 10
 RUN_SEED ?= 1
+# Episode step cap of the main job, so that it lasts minutes, not hours, while the agents learn.
+RUN_MAX_STEPS ?= 2000
 
 .PHONY: run test build bench experiment clean distclean
 
@@ -17,8 +19,10 @@ build:
 	@./scripts/bootstrap.sh
 
 run: build
+	@rm -rf $(RUN_OUT)  # the main job's own folder: each make run starts it afresh
 	@$(ACTIVATE) && export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$$(( $$$$ % 90 + 10 ))} && \
-	  aj run shrl --episodes $(RUN_EPISODES) --seed $(RUN_SEED) --mode lockstep --out $(RUN_OUT)
+	  aj run shrl --episodes $(RUN_EPISODES) --seed $(RUN_SEED) --max-steps $(RUN_MAX_STEPS) \
+	    --mode lockstep --out $(RUN_OUT)
 
 test: build
 	@$(ACTIVATE) && export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$$(( $$$$ % 90 + 110 ))} && \
