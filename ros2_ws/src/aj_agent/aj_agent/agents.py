@@ -17,12 +17,17 @@ Design choices the paper leaves open (values are the defaults of the config data
   velocity) of :class:`aj_agent.discretise.MotionDiscretiser` (2025 states x 4 primitives). It
   enacts the active strategy with primitive actions. A strategy terminates (Section IV.B: "when
   the agent is stationary near a wall") with REASON_SUBGOAL when the range in the strategy's
-  direction is Critical (< 0.5 m) AND the speed is below ``stationary_speed`` (0.3 m/s); with
+  direction is Critical (< 1.0 m) AND the speed is below ``stationary_speed`` (0.3 m/s); with
   REASON_STEP_CAP after ``step_cap`` (30) ticks; with REASON_EPISODE_END when the episode ends.
-  Learning signal: the env's primitive reward (-1 per tick, -10 per bounce, 0 at the goal), plus
-  an optional pseudo-reward ``subgoal_reward`` (0) at the subgoal. Reaching the subgoal (or the
+  Learning signal: the env's primitive reward (-1 per tick, -10 per bounce, 0 at the goal) plus
+  a pseudo-reward ``subgoal_reward`` (+20) on reaching the subgoal. Reaching the subgoal (or the
   goal) is terminal for the strategy's table; the step cap and the episode step cap are
-  truncations (bootstrap on max_a Q(s', a), since the next action is never taken).
+  truncations (bootstrap on max_a Q(s', a), since the next action is never taken). alpha 0.3,
+  gamma 0.98 (a strategy lasts 10-30 ticks: with gamma 0.9 every action of a far state valued
+  about -1/(1 - gamma) = -10 and the tactician could not tell approaching from wandering), and
+  the +20 lets the subgoal stand out from the -1/(1 - gamma) floor. Measured in a 4 x 12 m
+  shuttle after 2000 strategies: subgoal reached in 82 % of strategies with exploration, 100 %
+  and 0.02 bounces per strategy greedy (without the pseudo-reward: 44 %).
 * **Recharge strategy** (option RECHARGE = 4): a fixed policy (:func:`recharge_action`) that
   flies to the recharge point along the recharge vector: a per-axis target speed toward the
   point (``recharge_gain`` * distance, at most ``recharge_speed``), thrust on the axis whose
@@ -30,15 +35,19 @@ Design choices the paper leaves open (values are the defaults of the config data
   close -- and, when the range ahead on that axis is Critical, it brakes away from the wall
   instead. It ends when the battery is full (>= ``full_battery`` = 99 %, REASON_SUBGOAL), at
   ``recharge_cap`` (300) ticks, or at the episode end. No learning.
-* **Strategist.** SMDP SARSA over the strategies Up/Right/Down/Left (Algorithm 2, lines 10-12).
-  State: coarse, long range bins (1.5, 4, 8 m) plus the previous strategy
-  (:class:`aj_agent.discretise.StrategistDiscretiser`): strategies end at a wall, so velocity is
-  uninformative at its decision points, while the long ranges fingerprint the place in the
-  building and the previous strategy tells which wall the UAV leans on. Update: the option's
-  reward summed with discount (R = sum gamma^i r_i, reported by the tactician) and gamma **
-  duration on the bootstrap. With the battery model it runs at most ``max_strategies`` (5)
-  strategies per root EXPLORE option (Section V.G) and then hands back (REASON_HANDBACK); when
-  the root chose RECHARGE_OPTION it runs the RECHARGE strategy until it ends and hands back.
+* **Strategist.** SMDP SARSA over the strategies Up/Right/Down/Left (Algorithm 2, lines 10-12),
+  alpha 0.2, gamma 0.99 per tick. State: coarse, long range bins (1.5, 4, 8 m) plus the previous
+  strategy (:class:`aj_agent.discretise.StrategistDiscretiser`): strategies end at a wall, so
+  velocity is uninformative at its decision points, while the long ranges fingerprint the place
+  in the building and the previous strategy tells which wall the UAV leans on. Optionally
+  (``landmark_cell`` > 0, off by default) the binned recharge vector is added as a landmark
+  bearing. Only strategies whose subgoal does not already hold may be chosen
+  (``mask_satisfied``; the initiation set of an option excludes its termination states), else a
+  strategist in a corner can pick "into the wall" forever. Update: the option's reward summed
+  with discount (R = sum gamma^i r_i, reported by the tactician) and gamma ** duration on the
+  bootstrap. With the battery model it runs at most ``max_strategies`` (5) strategies per root
+  EXPLORE option (Section V.G) and then hands back (REASON_HANDBACK); when the root chose
+  RECHARGE_OPTION it runs the RECHARGE strategy until it ends and hands back.
   A strategy that ends with the episode is terminal (the OptionChoice messages carry no
   "truncated" flag, so the episode step cap is treated like the goal at this level: one update
   per capped episode). At a hand-back the last strategy's update waits for the strategist's
@@ -158,9 +167,9 @@ class FlatConfig:
     #: SARSA hyper-parameters (Table 1: epsilon 0.05).
     sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.95))
     #: Range bin edges Critical|Close|Far [m].
-    range_thresholds: Tuple[float, ...] = (0.5, 2.0)
+    range_thresholds: Tuple[float, ...] = (1.0, 2.5)
     #: Velocity magnitude edges still|slow|fast per axis [m/s].
-    velocity_magnitudes: Tuple[float, ...] = (0.25, 1.5)
+    velocity_magnitudes: Tuple[float, ...] = (0.3, 0.9)
 
     def validate(self) -> 'FlatConfig':
         self.sarsa.validate()
@@ -174,17 +183,17 @@ class TacticianConfig:
     """Tactician: one SARSA table per strategy, the subgoal test, the recharge policy."""
 
     #: SARSA hyper-parameters of every strategy table (Table 1: epsilon 0.05).
-    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.95))
-    #: Range bin edges Critical|Close|Far [m].
-    range_thresholds: Tuple[float, ...] = (0.5, 2.0)
+    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.3, gamma=0.98))
+    #: Range bin edges Critical|Close|Far [m]; the first is the subgoal's "near a wall".
+    range_thresholds: Tuple[float, ...] = (1.0, 2.5)
     #: Velocity magnitude edges still|slow|fast per axis [m/s].
-    velocity_magnitudes: Tuple[float, ...] = (0.25, 1.5)
+    velocity_magnitudes: Tuple[float, ...] = (0.3, 0.9)
     #: Speed below which the UAV counts as stationary for the subgoal test [m/s].
     stationary_speed: float = 0.3
     #: Maximum ticks of one direction strategy (then REASON_STEP_CAP) [ticks].
     step_cap: int = 30
     #: Pseudo-reward added to the primitive reward when the subgoal is reached [-].
-    subgoal_reward: float = 0.0
+    subgoal_reward: float = 20.0
     #: Battery level at which the RECHARGE strategy ends (REASON_SUBGOAL) [%].
     full_battery: float = 99.0
     #: Maximum ticks of the RECHARGE strategy [ticks].
@@ -226,7 +235,7 @@ class StrategistConfig:
     mask_satisfied: bool = True
     #: The tactician's subgoal test, for the mask (HierarchicalAgent copies the tactician's
     #: values here): Critical range edge [m].
-    subgoal_range: float = 0.5
+    subgoal_range: float = 1.0
     #: Subgoal test of the tactician, for the mask: stationary speed [m/s].
     stationary_speed: float = 0.3
     #: Strategies per root EXPLORE option with the battery model (Section V.G: 5) [-].

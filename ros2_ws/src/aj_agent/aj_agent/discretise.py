@@ -6,14 +6,19 @@ Critical / Close / Far, and the state also holds the velocity in the global x an
 point). The paper gives no numbers; the defaults here are this project's choices:
 
 =================== ====================================================================
-range (tactician,   Critical ``r < 0.5 m`` <= Close ``< 2.0 m`` <= Far (labels X, C, F).
-flat)               0.5 m is a bit less than one tick of travel at slow speed (0.6 m/s),
-                    2.0 m is roughly the stopping distance from fast speed (1.8 m/s needs
-                    three braking ticks, ~2.7 m; from 1.2 m/s, ~1.2 m).
-velocity per axis   ``|v| < 0.25`` still (0), ``0.25 <= |v| < 1.5`` slow (-, +),
-                    ``|v| >= 1.5`` fast (--, ++) [m/s]. With 0.25 N on 0.42 kg one tick
-                    changes a velocity component by 0.595 m/s, so the reachable speeds 0,
-                    0.6, 1.2, 1.8, 2.4, 3.0 fall well inside the bins (still / slow / fast).
+range (tactician,   Critical ``r < 1.0 m`` <= Close ``< 2.5 m`` <= Far (labels X, C, F).
+flat)               With 0.25 N on 0.42 kg a tick of thrust changes a velocity component by
+                    0.595 m/s and moves the UAV 0.3 m from rest, so "thrust, brake" moves
+                    0.6 m and stops: a Critical zone wider than 0.6 m can always be entered
+                    at rest without touching the wall, which makes the tactician's subgoal
+                    ("stationary near a wall") reachable without a bounce. 2.5 m covers the
+                    braking distance from 1.2 m/s (0.9 m) plus one tick of travel. (Measured:
+                    with 0.5 / 2.0 m the tactician needed several times more ticks to learn
+                    its subgoal and collided more; see the README's design notes.)
+velocity per axis   ``|v| < 0.3`` still (0), ``0.3 <= |v| < 0.9`` slow (-, +), ``|v| >= 0.9``
+                    fast (--, ++) [m/s]: the reachable speeds 0, 0.6, 1.2, ... fall inside
+                    the bins, so "still" means at rest, "slow" one tick of thrust (the
+                    speed that can be stopped in one tick), "fast" more.
 range (strategist)  four bins at 1.5, 4.0, 8.0 m (labels 0-3): coarse and long, a room-scale
                     fingerprint of where the UAV stands when a strategy has ended.
 battery (root)      bins at 25, 50, 75 % (labels 0-3); the battery is clamped at 10 %.
@@ -81,8 +86,8 @@ class Bins:
         return bisect_right(self.thresholds, x)
 
 
-def range_bins(thresholds=(0.5, 2.0), labels=None) -> Bins:
-    """Range bins (paper resolution 3 by default: Critical < 0.5 m <= Close < 2.0 m <= Far).
+def range_bins(thresholds=(1.0, 2.5), labels=None) -> Bins:
+    """Range bins (paper resolution 3 by default: Critical < 1.0 m <= Close < 2.5 m <= Far).
 
     Labels X, C, F at resolution 3, else '0', '1', ... (bin 0 is always Critical).
     """
@@ -108,7 +113,7 @@ class SignedBins:
     """
 
     #: Increasing magnitude edges, > 0 [m/s].
-    magnitudes: Tuple[float, ...] = (0.25, 1.5)
+    magnitudes: Tuple[float, ...] = (0.3, 0.9)
 
     def __post_init__(self):
         object.__setattr__(self, 'magnitudes', tuple(float(m) for m in self.magnitudes))
@@ -161,7 +166,7 @@ class MotionDiscretiser(Discretiser):
 
     kind = 'motion'
 
-    def __init__(self, range_thresholds=(0.5, 2.0), velocity_magnitudes=(0.25, 1.5)):
+    def __init__(self, range_thresholds=(1.0, 2.5), velocity_magnitudes=(0.3, 0.9)):
         self.ranges = range_bins(tuple(range_thresholds))
         self.velocity = SignedBins(tuple(velocity_magnitudes))
         self.n_states = self.ranges.n ** 4 * self.velocity.n ** 2

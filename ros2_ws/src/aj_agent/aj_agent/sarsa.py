@@ -92,12 +92,10 @@ class Sarsa:
     def greedy_action(self, s: int, allowed: Optional[Sequence[int]] = None) -> int:
         """An action of maximal Q in state s (among ``allowed``, if given); ties broken at
         random (one draw, only if tied)."""
-        row = self.q[s]
-        if allowed is None:
-            ties = np.flatnonzero(row == row.max())
-        else:
-            values = row[list(allowed)]
-            ties = np.asarray(allowed)[np.flatnonzero(values == values.max())]
+        row = self.q[s].tolist()  # plain floats: faster than numpy for a handful of actions
+        actions = range(self.n_actions) if allowed is None else allowed
+        best = max(row[a] for a in actions)
+        ties = [a for a in actions if row[a] == best]
         if len(ties) == 1:
             return int(ties[0])
         return int(ties[self.rng.integers(len(ties))])

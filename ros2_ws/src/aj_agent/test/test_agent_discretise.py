@@ -11,10 +11,15 @@ from aj_agent.discretise import (MotionDiscretiser, RootDiscretiser, SignedBins,
 
 
 def test_range_bins_closed_below():
-    bins = range_bins()  # Critical < 0.5 <= Close < 2.0 <= Far
+    bins = range_bins((0.5, 2.0))  # Critical < 0.5 <= Close < 2.0 <= Far
     cases = {0.0: 'X', 0.4999: 'X', 0.5: 'C', 1.9999: 'C', 2.0: 'F', 30.0: 'F'}
     for r, label in cases.items():
         assert bins.labels[bins.bin(r)] == label, r
+    default = range_bins()  # Critical < 1.0 <= Close < 2.5 <= Far
+    cases = {0.9999: 'X', 1.0: 'C', 2.4999: 'C', 2.5: 'F'}
+    for r, label in cases.items():
+        assert default.labels[default.bin(r)] == label, r
+    assert range_bins((1.0, 2.0, 4.0)).labels == ('0', '1', '2', '3')
 
 
 def test_velocity_bins_symmetric():
@@ -27,10 +32,18 @@ def test_velocity_bins_symmetric():
     dv = 0.25 / 0.42
     assert [bins.labels[bins.bin(k * dv)] for k in range(6)] == ['0', '+', '+', '++', '++',
                                                                   '++']
+    default = SignedBins()  # still < 0.3 <= slow < 0.9 <= fast
+    cases = {0.2999: '0', -0.2999: '0', 0.3: '+', -0.3: '-', 0.8999: '+', 0.9: '++',
+             -0.9: '--'}
+    for v, label in cases.items():
+        assert default.labels[default.bin(v)] == label, v
+    assert [default.labels[default.bin(-k * dv)] for k in range(4)] == ['0', '-', '--', '--']
 
 
 def test_motion_index_and_key():
-    d = MotionDiscretiser()
+    assert MotionDiscretiser().encode(Obs((0.3, 2.0, 1.0, 5.0), (0.0, 0.6)))[1] == \
+        'X,C,C,F|0,+'
+    d = MotionDiscretiser((0.5, 2.0), (0.25, 1.5))
     assert d.n_states == 3 ** 4 * 25 == 2025
     assert d.encode(Obs((0.1, 0.1, 0.1, 0.1), (-3.0, -3.0))) == (0, 'X,X,X,X|--,--')
     assert d.encode(Obs((9.0, 9.0, 9.0, 9.0), (3.0, 3.0))) == (2024, 'F,F,F,F|++,++')

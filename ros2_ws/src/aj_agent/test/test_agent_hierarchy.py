@@ -19,6 +19,9 @@ FAR = Obs((5.0, 5.0, 5.0, 5.0), (0.0, 0.0))
 
 
 def tactician(**kw):
+    kw.setdefault('range_thresholds', (0.5, 2.0))
+    kw.setdefault('velocity_magnitudes', (0.25, 1.5))
+    kw.setdefault('subgoal_reward', 0.0)
     cfg = TacticianConfig(sarsa=SarsaConfig(alpha=0.2, gamma=0.9, epsilon=0.05), **kw)
     return Tactician(cfg, np.random.default_rng(0), report_gamma=0.9)
 
@@ -301,3 +304,13 @@ def test_strategist_offers_only_strategies_whose_subgoal_does_not_hold():
     assert chosen == {RIGHT, DOWN}
     unmasked = Strategist(StrategistConfig(mask_satisfied=False), np.random.default_rng(0))
     assert unmasked.available(corner) is None
+
+
+def test_subgoal_pseudo_reward_is_added_to_the_terminal_target():
+    t = tactician(subgoal_reward=20.0)
+    p0 = started(t, UP)
+    s0 = t.discretiser.index(FAR)
+    end = t.observe(1, 0, Obs((0.2, 5, 5, 5), (0.0, 0.0)), Step(1, reward=-1.0))
+    assert end.reason == REASON_SUBGOAL
+    assert t.tables[UP].q[s0, p0.action] == pytest.approx(0.2 * (-1.0 + 20.0))
+    assert end.discounted_reward == -1.0  # the strategist sees the env's reward only

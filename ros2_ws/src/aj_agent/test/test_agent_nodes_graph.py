@@ -165,3 +165,23 @@ def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case):
     assert [(s, pytest.approx(r), c) for s, r, c in graph] == batch
     for name, log in logs.items():
         assert 'Traceback' not in log, f'{name}: {log[-2000:]}'
+
+
+@pytest.mark.parametrize('node, args, message', [
+    ('flat', ['-p', 'alpha:=2.0'], 'parameter alpha'),
+    ('flat', ['-p', 'alpha:=0.0'], 'alpha: learning rate must satisfy 0 < alpha <= 1'),
+    ('tactician', ['-p', 'range_thresholds:=[2.0, 0.5]'], 'must increase strictly'),
+    ('tactician', ['-p', 'step_cap:=1.5'], 'parameter step_cap: expected an integer'),
+    ('root', ['-p', 'mode:=fast'], 'parameter mode: must be one of lockstep, realtime'),
+    ('strategist', ['-p', 'seed:=-1'], 'parameter seed'),
+])
+def test_bad_parameter_is_one_error_line_and_exit_2(node, args, message):
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               ROS_DOMAIN_ID=domain_id(50))
+    result = subprocess.run([str(INSTALL / 'aj_agent' / 'lib' / 'aj_agent' / node),
+                             '--ros-args'] + args, env=env, capture_output=True, text=True,
+                            timeout=30)
+    assert result.returncode == 2
+    errors = [line for line in (result.stdout + result.stderr).splitlines()
+              if line.startswith('error:')]
+    assert len(errors) == 1 and message in errors[0], result.stderr
