@@ -177,8 +177,14 @@ def test_deterministic():
         env = UavEnv(world)
         env.reset(seed=5)
         rng = component_rng(5, 'random')
-        runs.append([env.step(int(rng.integers(4)))[4]['position'] for _ in range(200)])
-    assert runs[0] == runs[1]
+        path = []
+        for _ in range(200):
+            _, _, terminated, truncated, info = env.step(int(rng.integers(4)))
+            path.append(info['position'])
+            if terminated or truncated:
+                break
+        runs.append(path)
+    assert len(runs[0]) > 20 and runs[0] == runs[1]
 
 
 def test_start_jitter_is_seeded():
