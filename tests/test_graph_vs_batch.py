@@ -21,9 +21,11 @@ def aj(*args, timeout=600):
 
 
 @pytest.mark.graph
-@pytest.mark.parametrize('preset', ['flat', 'shrl'])
+@pytest.mark.parametrize('preset', ['flat', 'shrl', 'shrl-battery'])
 def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
     common = ['--episodes', '3', '--seed', '7', '--max-steps', '400']
+    if preset == 'shrl-battery':  # long enough for the battery to run down and the root to act
+        common = ['--episodes', '2', '--seed', '7', '--max-steps', '700']
     graph = aj('run', preset, *common, '--out', str(tmp_path / 'graph'))
     assert graph.returncode == 0, graph.stdout + graph.stderr
     batch = aj('experiment', preset, *common, '--trials', '1', '--workers', '1',
@@ -34,9 +36,13 @@ def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
         assert filecmp.cmp(a, b, shallow=False), f'{name} differs:\n{a.read_text()}\n' \
                                                  f'---\n{b.read_text()}'
     rows = (tmp_path / 'graph' / 'episodes.csv').read_text().splitlines()
-    assert len(rows) == 4  # header + 3 episodes
-    if preset == 'shrl':
-        assert (tmp_path / 'graph' / 'judge.csv').read_text().count('tactician') == 3
+    assert len(rows) == 1 + int(common[1])  # header + one row per episode
+    judge = [line.split(',') for line in
+             (tmp_path / 'graph' / 'judge.csv').read_text().splitlines()[1:]]
+    levels = {'shrl': {'tactician'}, 'shrl-battery': {'tactician', 'root'}}.get(preset, set())
+    assert {row[1] for row in judge} == levels
+    for level in levels:  # the judges overruled proposals over DDS, as in-process
+        assert sum(int(row[3]) for row in judge if row[1] == level) > 0, level
     # the bag of the graph run reports the same episodes
     report = aj('report', str(tmp_path / 'graph' / 'bag'), '--out', str(tmp_path / 'from_bag'))
     assert report.returncode == 0, report.stdout + report.stderr
