@@ -28,6 +28,21 @@ NAMESPACE = '/aj'
 CONSUMER = {'tactician': 'cmd', 'strategist': 'strategy', 'root': 'root_option'}
 #: Wall seconds the env waits for a command in lockstep before it holds the last one.
 LOCKSTEP_TIMEOUT = 10.0
+#: Environment variable that overrides LOCKSTEP_TIMEOUT (fault tests, slow machines) [s].
+LOCKSTEP_TIMEOUT_ENV = 'AJ_LOCKSTEP_TIMEOUT'
+#: Nodes that are never restarted, even with --respawn: the env is the run's clock and holds
+#: the episode's state (a new env would start the run again at episode 0), and a new recorder
+#: could not append to the bag of the dead one.
+NOT_RESPAWNED = ('env', 'recorder')
+#: Restarts of one node after which --respawn gives up (a node that cannot start, e.g. a bad
+#: parameter, would otherwise be restarted forever).
+MAX_RESTARTS = 5
+#: Wall seconds the graph goes on before it is stopped while a bag is recorded: longer than
+#: Fast DDS's default heartbeat period (3 s). A recorder that lags under load loses UDP
+#: datagrams (its receive buffer overflows); reliable delivery repairs them after the writer's
+#: next heartbeat, and a gap holds back every later sample of that topic, so a writer that
+#: exits before then takes them with it (seen: 60+ step events missing after a fault stop).
+RECORDER_CATCH_UP = 3.5
 
 
 class NodeDied(RuntimeError):
@@ -60,8 +75,23 @@ def graph_nodes(spec: RunSpec, params_file: str, bag_dir: str | None,
     if bag_dir is not None:
         nodes.append(NodeSpec('recorder', 'aj_bringup', 'recorder', NAMESPACE, params_file))
     for node in nodes:
-        node.respawn = respawn and node.name != 'recorder'
+        node.respawn = respawn and node.name not in NOT_RESPAWNED
     return nodes
+
+
+def lockstep_timeout() -> float:
+    """The env's lockstep timeout [wall s]: LOCKSTEP_TIMEOUT or $AJ_LOCKSTEP_TIMEOUT."""
+    text = os.environ.get(LOCKSTEP_TIMEOUT_ENV, '').strip()
+    if not text:
+        return LOCKSTEP_TIMEOUT
+    try:
+        value = float(text)
+    except ValueError:
+        value = float('nan')
+    if not 1e-3 <= value <= 1e6:  # the env node's range for lockstep_timeout
+        raise ValueError(f'{LOCKSTEP_TIMEOUT_ENV}: expected seconds in [0.001, 1e6], '
+                         f'got {text!r}')
+    return value
 
 
 def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> dict:
@@ -70,7 +100,7 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
     common = {'use_sim_time': True, 'seed': spec.seed}
     env = {'use_sim_time': False, 'seed': spec.seed, 'world': spec.world_path,
            'episodes': spec.episodes, 'mode': spec.mode, 'rtf': float(spec.rtf),
-           'battery': spec.battery_on, 'lockstep_timeout': LOCKSTEP_TIMEOUT,
+           'battery': spec.battery_on, 'lockstep_timeout': lockstep_timeout(),
            'start_subscribers': step_subscribers}
     if spec.max_steps is not None:
         env['max_steps'] = spec.max_steps
@@ -141,16 +171,38 @@ class Runner:
         self.executor.spin_once(timeout_sec=seconds)
 
     def check_nodes(self) -> None:
+        """Restart a dead node that may be restarted (--respawn), else raise NodeDied naming
+        the node, its exit code and the last lines of its log."""
         for node, code in self.group.dead():
-            if node.spec.respawn:
+            name = node.spec.name
+            if node.spec.respawn and node.restarts < MAX_RESTARTS:
                 node.restarts += 1
-                self.out.write(f'warning: node {node.spec.name!r} exited with code {code}; '
-                               f'restarting it (restart {node.restarts})\n')
+                self.out.write(f'warning: node {name!r} exited with code {code}'
+                               f'{_signal_name(code)}; restarting it (restart {node.restarts} '
+                               f'of at most {MAX_RESTARTS}; it starts afresh: a learner with '
+                               f'empty tables, a judge with no state probabilities)\n')
+                self.out.flush()
                 node.start()
                 continue
+            if node.spec.respawn:
+                why = f' (restarted {node.restarts} times: giving up)'
+            elif name in NOT_RESPAWNED and any(n.spec.respawn for n in self.group.nodes):
+                why = f' (--respawn never restarts the {name})'
+            else:
+                why = ''
             tail = '\n'.join(f'    {line}' for line in node.tail(10))
-            raise NodeDied(f'node {node.spec.name!r} exited with code {code}; last log lines '
-                           f'({node.log_path}):\n{tail}')
+            raise NodeDied(f'node {name!r} exited with code {code}{_signal_name(code)}{why}; '
+                           f'last log lines ({node.log_path}):\n{tail}')
+
+    def received(self) -> str:
+        """What the runner counted: distinct step events (tick 0 and every step of each
+        episode), and the last episode and tick."""
+        if not self.metrics.episodes:
+            return '0 step events'
+        rows = self.metrics.episodes
+        last = max(rows)
+        events = sum(row.steps + 1 for row in rows.values())
+        return f'{events} step events (last: episode {last}, tick {rows[last].steps})'
 
     def close(self) -> None:
         import rclpy
@@ -188,18 +240,31 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
         while not runner.done():
             runner.spin(0.05)
             runner.check_nodes()
-        settle(runner, 1.0)  # let the recorder take the last messages
+        _catch_up(runner, group, bag_dir)  # let the recorder take the last messages
     except NodeDied as exc:
         stream.write(f'error: {exc}\n')
+        fault = str(exc).split(';')[0]
         status = 1
+        _catch_up(runner, group, bag_dir)
     except KeyboardInterrupt:
         stream.write('interrupted: stopping every node (the recorder last)\n')
+        fault = 'interrupted'
         status = 130
+        _catch_up(runner, group, bag_dir)
     finally:
         signal.signal(signal.SIGTERM, previous)
         codes = group.stop(last=('recorder',))
         runner.close()
-    meta = dict(spec.meta(), runner='graph', bag=bag_dir, exit_codes=codes)
+    meta = dict(spec.meta(), runner='graph', bag=bag_dir, exit_codes=codes,
+                step_events=runner.ticks)
+    if status:
+        meta['fault'] = fault
+        stream.write(f'runner: {runner.received()} before the run ended; episodes.csv has the '
+                     f'{len(runner.metrics.finished())} finished episodes\n')
+        if bag_dir and codes.get('recorder') not in (0, None):
+            stream.write(f'warning: the recorder did not close the bag (exit code '
+                         f'{codes.get("recorder")}): recover it with `aj bag reindex {bag_dir}`'
+                         f'\n')
     paths = runner.metrics.write(run_dir, meta=meta)
     if report and runner.metrics.finished():
         from aj_bringup.reporting import report_run
@@ -219,10 +284,35 @@ def step_subscriber_count(specs: list) -> int:
     return sum(1 for s in specs if s.name != 'env') + 1
 
 
+def _catch_up(runner: Runner, group: NodeGroup, bag_dir: str | None) -> None:
+    """Before the nodes are stopped: give a running recorder RECORDER_CATCH_UP seconds to
+    receive what was sent (a second Ctrl-C cuts it short)."""
+    try:
+        recorder = group['recorder']
+    except KeyError:
+        return
+    if bag_dir is None or recorder.poll() is not None:
+        return
+    try:
+        settle(runner, RECORDER_CATCH_UP)
+    except KeyboardInterrupt:
+        pass
+
+
 def settle(runner: Runner, seconds: float) -> None:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
         runner.spin(0.05)
+
+
+def _signal_name(code) -> str:
+    """' (killed by SIGKILL)' for a negative exit code, else ''."""
+    if code is None or code >= 0:
+        return ''
+    try:
+        return f' (killed by {signal.Signals(-code).name})'
+    except ValueError:
+        return ''
 
 
 def _raise_interrupt(signum, frame):

@@ -3,15 +3,56 @@
 Each node is a real executable found where `ros2 run` looks (`<prefix>/lib/<package>/<name>`,
 through the ament index), started with `--ros-args` (namespace, node name, parameter file,
 remaps) and its output sent to `<log_dir>/<name>.log`.
+
+Each node runs in a session of its own (a Ctrl-C at the terminal reaches only the runner, which
+stops the nodes in order, the recorder last) and, on Linux, is sent SIGTERM by the kernel when
+the process that started it dies (prctl PR_SET_PDEATHSIG): a runner killed with SIGKILL, or a
+test that times out, leaves no orphaned graph behind, and the recorder closes its bag. (The
+kernel watches the *thread* that started the node: start a group from a thread that lives as
+long as the group, as the runner's main thread does.)
 """
 
 import collections
+import ctypes
 import dataclasses
 import os
 import signal
 import subprocess
 import time
 from typing import Optional
+
+
+#: prctl(2) option: the signal a child gets when its parent dies (linux/prctl.h).
+PR_SET_PDEATHSIG = 1
+#: The signal a node gets when the runner dies: a clean shutdown (the recorder closes the bag).
+PARENT_DEATH_SIGNAL = signal.SIGTERM
+
+
+def _load_prctl():
+    """libc's prctl, resolved once in the parent (nothing is looked up after fork)."""
+    if not os.uname().sysname == 'Linux':
+        return None
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong,
+                      ctypes.c_ulong]
+    prctl.restype = ctypes.c_int
+    return prctl
+
+
+_PRCTL = _load_prctl()
+
+
+def _die_with_parent(parent: int):
+    """A preexec_fn: ask the kernel for PARENT_DEATH_SIGNAL when `parent` dies; exit at once if
+    it died already (between fork and prctl). Only async-signal-safe work after fork."""
+    def preexec() -> None:
+        _PRCTL(PR_SET_PDEATHSIG, int(PARENT_DEATH_SIGNAL), 0, 0, 0)
+        if os.getppid() != parent:
+            os._exit(1)
+    return preexec
 
 
 def executable(package: str, name: str) -> str:
@@ -77,9 +118,11 @@ class NodeProcess:
 
     def start(self) -> None:
         with open(self.log_path, 'ab') as log:
+            preexec = None if _PRCTL is None else _die_with_parent(os.getpid())
             self.process = subprocess.Popen(self.spec.command(), stdout=log,
                                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                            env=self.env, start_new_session=True)
+                                            env=self.env, start_new_session=True,
+                                            preexec_fn=preexec)
 
     @property
     def pid(self) -> Optional[int]:

@@ -1,0 +1,239 @@
+"""Issue 8, bad input: a clear one-line error naming the thing and the reason, exit status 2 for
+a user's mistake, no traceback, and no crash of a running node. One test per kind not covered
+elsewhere (command-line flags: test_cli_errors.py; more parameter values per node: the
+packages' node tests; damaged bags at the library level: aj_bringup/test/test_bag.py).
+
+- every node executable refuses an out-of-range parameter (one value each, all eight);
+- every kind of malformed world file, through the env node (`-p world:=FILE`);
+- commands with an unknown direction, stale ticks and far-future ticks sent into a running
+  lockstep graph: warned and counted by the env, which runs on; the run is unchanged (equal
+  to its in-process twin);
+- a truncated, a corrupted, a garbage and an incomplete bag given to `aj report` and
+  `aj replay`.
+"""
+
+from pathlib import Path
+import subprocess
+
+import pytest
+import yaml
+
+from graphkit import Graph, ROOT, aj, child_env, env_summary, figures, wait_until
+
+INSTALL = ROOT / 'ros2_ws' / 'install'
+
+
+def exe(package: str, name: str) -> str:
+    return str(INSTALL / package / 'lib' / package / name)
+
+
+def run_node(package, name, *params, timeout=30) -> subprocess.CompletedProcess:
+    args = [exe(package, name), '--ros-args']
+    for p in params:
+        args += ['-p', p]
+    return subprocess.run(args, capture_output=True, text=True, timeout=timeout,
+                          env=child_env())
+
+
+def one_error_line(out: subprocess.CompletedProcess) -> str:
+    """The single line of output of a refused start (rclpy's logger may prefix it)."""
+    lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
+    assert 'Traceback' not in out.stderr, out.stderr
+    assert len(lines) == 1, lines
+    assert 'error:' in lines[0], lines[0]
+    return lines[0]
+
+
+# -- parameters -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize('package,name,param,reason', [
+    ('aj_sim', 'env', 'rtf:=0.0', 'must be in'),
+    ('aj_agent', 'tactician', 'epsilon:=1.5', 'out of range'),
+    ('aj_agent', 'strategist', 'gamma:=-0.1', 'out of range'),
+    ('aj_agent', 'root', 'alpha:=1.5', 'out of range'),
+    ('aj_agent', 'flat', 'gamma:=2.0', 'out of range'),
+    ('aj_agent', 'random', 'seed:=-3', 'out of range'),
+    ('aj_judge', 'judge', 'phi:=-0.5', 'out of range'),
+    ('aj_bringup', 'recorder', 'queue_depth:=0', 'out of range'),
+])
+def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, package, name,
+                                                      param, reason):
+    extra = [f'output:={tmp_path / "bag"}'] if name == 'recorder' else []
+    out = run_node(package, name, param, *extra)
+    assert out.returncode == 2, out
+    line = one_error_line(out)
+    assert param.split(':=')[0] in line and reason in line, line
+    assert not (tmp_path / 'bag').exists()  # the recorder refused before it opened a bag
+
+
+# -- world files ------------------------------------------------------------------------------
+
+GOOD = yaml.safe_load((ROOT / 'ros2_ws' / 'src' / 'aj_sim' / 'config' / 'worlds' /
+                       'open_room.yaml').read_text())
+
+
+def _world(**changes):
+    d = {k: (dict(v) if isinstance(v, dict) else v) for k, v in GOOD.items()}
+    for key, value in changes.items():
+        if value is None:
+            d.pop(key)
+        elif key == 'recharge_position':
+            d['recharge']['position'] = value
+        else:
+            d[key] = value
+    return yaml.safe_dump(d)
+
+
+WORLDS = {
+    'missing key': (_world(goal=None), 'goal: missing key'),
+    'unknown key': (_world(doors=[]), 'doors: unknown key'),
+    'wrong type': (_world(size='big'), 'size:'),
+    'negative size': (_world(size=[-10.0, 10.0]), 'size: width and height must be positive'),
+    'degenerate wall': (_world(walls=[[3.0, 3.0, 3.0, 6.0]]), 'walls[0]: degenerate wall'),
+    'wall outside the map': (_world(walls=[[8.0, 3.0, 12.0, 4.0]]), 'is outside the map'),
+    'start inside a wall': (_world(walls=[[1.0, 7.0, 3.0, 9.0]]), 'start: [2.0, 8.0] is inside'),
+    'start outside the map': (_world(start=[12.0, 8.0]), 'start: [12.0, 8.0] is outside'),
+    'goal outside the map': (_world(goal=[8.0, 0.5, 11.0, 2.5]), 'goal: region'),
+    'goal unreachable': (_world(walls=[[6.0, 0.0, 6.5, 10.0]]), 'unreachable'),
+    'recharge outside the map': (_world(recharge_position=[5.0, 15.0]),
+                                 'recharge.position: [5.0, 15.0] is outside'),
+    'not a mapping': ('- just\n- a list\n', 'expected a mapping'),
+    'invalid YAML': ('name: [unclosed\n', 'invalid YAML'),
+    'empty file': ('', 'expected a mapping'),
+    'missing file': (None, 'cannot read'),
+}
+
+
+@pytest.mark.parametrize('kind', list(WORLDS))
+def test_malformed_world_is_refused_by_the_env_node(tmp_path, ros_domain, kind):
+    text, problem = WORLDS[kind]
+    path = tmp_path / 'world.yaml'
+    if text is not None:
+        path.write_text(text)
+    out = run_node('aj_sim', 'env', f'world:={path}')
+    assert out.returncode == 2, out
+    line = one_error_line(out)
+    assert 'parameter world:' in line and str(path) in line and problem in line, line
+
+
+# -- commands into a running graph ------------------------------------------------------------
+
+def _commander():
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from aj_msgs.msg import PrimitiveCommand
+    from aj_sim import qos
+    context = Context()
+    rclpy.init(context=context, args=['--ros-args', '-r', '__ns:=/aj'])
+    node = rclpy.create_node('bad_commander', context=context)
+    pub = node.create_publisher(PrimitiveCommand, 'cmd', qos.COMMAND)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def close():
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return pub, executor, close
+
+
+@pytest.mark.graph
+def test_bad_commands_into_a_running_graph_are_counted_and_change_nothing(tmp_path,
+                                                                         ros_domain):
+    from aj_bringup.presets import RunSpec
+    from aj_sim import convert
+    spec = RunSpec(preset='flat', episodes=2, seed=9, max_steps=150)
+    twin = aj('experiment', 'flat', '--episodes', 2, '--seed', 9, '--max-steps', 150,
+              '--trials', 1, '--workers', 1, '--out', tmp_path / 'batch')
+    assert twin.returncode == 0, twin.stderr
+    graph = Graph(spec, tmp_path / 'graph', record=False)
+    pub, executor, close = _commander()
+    unknown = [(7, 0, 20), (255, 0, 21), (4, 1, 0), (99, 0, 0)]    # direction, episode, tick
+    stale = [(0, 0, 1), (1, 0, 2), (2, 0, 3)]
+    future = [(3, 999, 0), (2, 50, 7)]     # kept (bounded) for ticks that never come
+    try:
+        graph.start()
+        assert wait_until(lambda: graph.spin(0.05) or graph.runner.ticks >= 30, 90), \
+            graph.out.getvalue()
+        assert wait_until(lambda: executor.spin_once(timeout_sec=0.0) or
+                          pub.get_subscription_count() >= 1, 30)
+        for direction, episode, tick in unknown + stale + future:
+            pub.publish(convert.command_msg(direction, episode, tick))
+        graph.run(120, every=lambda: executor.spin_once(timeout_sec=0.0), period=0.0)
+        graph.finish()
+    finally:
+        graph.close()
+        close()
+    assert graph.codes['env'] == 0, graph.codes   # it ran on and stopped cleanly on SIGINT
+    log = graph.log('env')
+    assert 'Traceback' not in log
+    assert 'cmd: unknown direction 7 (episode 0, tick 20) rejected' in log, log[-3000:]
+    assert 'cmd: stale command for episode 0 tick 1 dropped' in log, log[-3000:]
+    summary = env_summary(log)
+    assert summary == {'episodes': 2, 'step_events': summary['step_events'],
+                       'stale': len(stale), 'rejected': len(unknown), 'held': 0}, summary
+    assert (tmp_path / 'graph' / 'episodes.csv').read_text() == \
+        (tmp_path / 'batch' / 'trial_1' / 'episodes.csv').read_text()
+    figures(f'bad commands: {len(unknown)} unknown directions rejected, {len(stale)} stale '
+            f'dropped, {len(future)} far-future kept; run == in-process twin; env: {summary}')
+
+
+# -- damaged bags -----------------------------------------------------------------------------
+
+def _bag(path: Path) -> Path:
+    """A small bag of two 30-step episodes, chunks of 10 messages."""
+    from aj_bringup.bag import BagWriter
+    from aj_msgs.msg import StepEvent
+    from rclpy.serialization import serialize_message
+    writer = BagWriter(path, flush_messages=10)
+    writer.add_topic('/aj/step', 'aj_msgs/msg/StepEvent')
+    for episode in range(2):
+        for tick in range(31):
+            msg = StepEvent(episode=episode, tick=tick, done=tick == 30)
+            msg.header.stamp.sec = 100 * episode + tick
+            writer.write('/aj/step', (100 * episode + tick) * 10 ** 9, serialize_message(msg))
+    writer.close()
+    return path
+
+
+def _damage(bag: Path, kind: str) -> str:
+    """Damage the bag; return a word the error must contain."""
+    (file,) = bag.glob('*.mcap')
+    data = bytearray(file.read_bytes())
+    if kind == 'truncated':
+        file.write_bytes(bytes(data[:len(data) // 2]))
+        return 'no footer'
+    if kind == 'corrupted chunk':
+        from mcap.reader import make_reader
+        with open(file, 'rb') as f:
+            index = make_reader(f).get_summary().chunk_indexes[2]
+        data[index.chunk_start_offset + index.chunk_length - 20] ^= 0x5A
+        file.write_bytes(bytes(data))
+        return 'checksum mismatch'
+    if kind == 'garbage':
+        file.write_bytes(b'PK\x03\x04 a zip file, not an MCAP one' * 10)
+        return 'not an MCAP file'
+    if kind == 'mcap missing':
+        file.unlink()
+        return 'missing'
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize('command', ['report', 'replay'])
+@pytest.mark.parametrize('kind', ['truncated', 'corrupted chunk', 'garbage', 'mcap missing'])
+def test_damaged_bag_is_one_error_line_and_status_2(tmp_path, ros_domain, command, kind):
+    bag = _bag(tmp_path / 'bag')
+    word = _damage(bag, kind)
+    args = [command, bag] + (['--out', tmp_path / 'report'] if command == 'report' else
+                             ['--rate', 1000])
+    out = aj(*args, timeout=60)
+    assert out.returncode == 2, out
+    assert 'Traceback' not in out.stderr
+    errors = [line for line in out.stderr.splitlines() if line.startswith('error:')]
+    assert len(errors) == 1, out.stderr
+    assert str(bag) in errors[0] and word in errors[0], errors[0]
+    others = [line for line in (out.stdout + out.stderr).splitlines()
+              if line.strip() and not line.startswith('error:') and '[INFO]' not in line]
+    assert not others, others
+    if command == 'report':
+        assert not (tmp_path / 'report' / 'episodes.csv').exists()
