@@ -98,6 +98,7 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
     """The parameter file of a run: one section per node (ros__parameters)."""
     judged = spec.judged_levels
     common = {'use_sim_time': True, 'seed': spec.seed}
+    agent_common = dict(common, mode=spec.mode)
     env = {'use_sim_time': False, 'seed': spec.seed, 'world': spec.world_path,
            'episodes': spec.episodes, 'mode': spec.mode, 'rtf': float(spec.rtf),
            'battery': spec.battery_on, 'lockstep_timeout': lockstep_timeout(),
@@ -106,10 +107,10 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
         env['max_steps'] = spec.max_steps
     params = {'env': env}
     if spec.agent in ('random', 'flat'):
-        params[spec.agent] = dict(common, judged='tactician' in judged)
+        params[spec.agent] = dict(agent_common, judged='tactician' in judged)
     else:
         for level in LEVELS:
-            params[level] = dict(common, judged=level in judged, battery=spec.battery_on)
+            params[level] = dict(agent_common, judged=level in judged, battery=spec.battery_on)
     for level in judged:  # the judge node takes j0, phi, rho, lower bound from the row
         params[f'judge_{level}'] = dict(common, level=level, preset=spec.judge_row)
     if bag_dir is not None:

@@ -47,7 +47,7 @@ class Factory:
             impact_speed=0.5 if k % 3 else math.nan,
             impact_speeds=np.array([0.5] * (k % 3), dtype=np.float32), goal_reached=False,
             battery_depleted=False, battery=100.0 - k, recharging=False,
-            done=k % 10 == 9, truncated=False)
+            velocity_x=0.25 * (k % 5), velocity_y=-0.5, done=k % 10 == 9, truncated=False)
         return self.lib.typestore.serialize_cdr(msg, STEP)
 
     def verdict(self, k):
