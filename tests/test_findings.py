@@ -1,0 +1,71 @@
+"""Issue 7: the paper's findings on a reduced study with fixed seeds (in-process, no DDS).
+
+The same `aj experiment` machinery and `findings()` checks as the full study, on 2 trials of
+30 episodes (step cap 1500). Asserted: the orderings that hold on our setting (the judge lowers
+total and fast collisions below HRL; Table 3 row 8 has fewer fast collisions and more
+interjections than row 1; the root-level judge lowers battery depletions). The paper's "flat RL
+collides far more than HRL" does not hold on our map (README, Results): the test asserts that
+the check reports it as not holding, with its numbers, rather than pretending.
+"""
+
+import os
+
+import pytest
+
+from aj_bringup.experiment import run_experiment
+from aj_bringup.report import findings, load_experiment
+
+SMALL = dict(episodes=30, trials=2, seed=11, workers=2, max_steps=1500, report=False,
+             quiet=True)
+
+
+@pytest.fixture(scope='module')
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp('study')
+    assert run_experiment('table2', out=str(out / 'table2'), **SMALL) == 0
+    assert run_experiment('battery', out=str(out / 'battery'), **SMALL) == 0
+    # Table 3 rows 1 and 8 only, as presets with a judge row
+    for row in (1, 8):
+        assert run_experiment('shrl', judge_row=row, out=str(out / 'table3' / f'row{row}'),
+                              **SMALL) == 0
+    return out
+
+
+def totals(folder, column):
+    values = []
+    for trial in sorted(t for t in os.listdir(folder) if t.startswith('trial_')):
+        with open(os.path.join(folder, trial, 'episodes.csv')) as f:
+            header = f.readline().strip().split(',')
+            index = header.index(column)
+            values.append(sum(float(line.split(',')[index]) for line in f))
+    return sum(values) / len(values)
+
+
+def test_judge_lowers_total_and_fast_collisions_below_hrl(study):
+    for column in ('collisions', 'fast_collisions'):
+        shrl, hrl = totals(study / 'table2' / 'shrl', column), totals(study / 'table2' / 'hrl',
+                                                                       column)
+        assert shrl < hrl, (column, shrl, hrl)
+    assert totals(study / 'table2' / 'shrl', 'fast_collisions') < \
+        0.5 * totals(study / 'table2' / 'hrl', 'fast_collisions')
+
+
+def test_row8_safest_and_interjects_most(study):
+    row1, row8 = study / 'table3' / 'row1', study / 'table3' / 'row8'
+    assert totals(row8, 'fast_collisions') < totals(row1, 'fast_collisions')
+    assert totals(row8, 'interjections') > 1.3 * totals(row1, 'interjections')
+
+
+def test_root_judge_lowers_battery_depletions(study):
+    on = totals(study / 'battery' / 'battery-on', 'battery_depletions')
+    off = totals(study / 'battery' / 'battery-off', 'battery_depletions')
+    assert on < off, (on, off)
+
+
+def test_findings_report_what_holds_and_what_does_not(study):
+    result = {f.name: f for f in findings(str(study / 'table2'))}
+    judge = next(f for name, f in result.items() if 'judge lowers' in name)
+    assert judge.holds, judge.detail
+    flat = next(f for name, f in result.items() if 'Flat RL' in name)
+    assert not flat.holds and 'vs hrl' in flat.detail  # reported honestly, with numbers
+    assert set(load_experiment(str(study / 'table2'))) == {'random', 'flat', 'hrl', 'shrl'}
