@@ -43,6 +43,8 @@ MAX_RESTARTS = 5
 #: next heartbeat, and a gap holds back every later sample of that topic, so a writer that
 #: exits before then takes them with it (seen: 60+ step events missing after a fault stop).
 RECORDER_CATCH_UP = 3.5
+#: Wall seconds every node gets after the last step before it is stopped [s].
+NODE_SETTLE = 0.5
 
 
 class NodeDied(RuntimeError):
@@ -151,13 +153,25 @@ class Runner:
                                           EVENT)
         self.started = time.monotonic()
         self.ticks = 0
+        self.first_step_at = None  # wall time of the first / newest step event [s]
+        self.last_step_at = None
+
+    def ticks_per_second(self) -> float:
+        """Steady-state rate: step events per wall second from the first to the newest
+        (start-up and shut-down excluded)."""
+        if self.ticks < 2:
+            return 0.0
+        return (self.ticks - 1) / max(self.last_step_at - self.first_step_at, 1e-9)
 
     def _on_step(self, msg) -> None:
         self.ticks += 1
+        self.last_step_at = time.monotonic()
+        if self.first_step_at is None:
+            self.first_step_at = self.last_step_at
         self.metrics.on_step(msg)
         if msg.done:
             row = self.metrics.episodes[msg.episode]
-            rate = self.ticks / max(time.monotonic() - self.started, 1e-9)
+            rate = self.ticks_per_second()
             self.out.write(f'episode {row.episode + 1}/{self.spec.episodes}: steps {row.steps}, '
                            f'return {row.ret:.1f}, collisions {row.collisions} '
                            f'(fast {row.fast_collisions}), interjections {row.interjections}, '
@@ -257,7 +271,7 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
         codes = group.stop(last=('recorder',))
         runner.close()
     meta = dict(spec.meta(), runner='graph', bag=bag_dir, exit_codes=codes,
-                step_events=runner.ticks)
+                step_events=runner.ticks, ticks_per_second=round(runner.ticks_per_second(), 1))
     if status:
         meta['fault'] = fault
         stream.write(f'runner: {runner.received()} before the run ended; episodes.csv has the '
@@ -287,15 +301,17 @@ def step_subscriber_count(specs: list) -> int:
 
 def _catch_up(runner: Runner, group: NodeGroup, bag_dir: str | None) -> None:
     """Before the nodes are stopped: give a running recorder RECORDER_CATCH_UP seconds to
-    receive what was sent (a second Ctrl-C cuts it short)."""
+    receive what was sent, and every node NODE_SETTLE seconds to finish what it does after
+    the last step (the env logs its command counts); a second Ctrl-C cuts it short."""
+    seconds = NODE_SETTLE
     try:
         recorder = group['recorder']
     except KeyError:
-        return
-    if bag_dir is None or recorder.poll() is not None:
-        return
+        recorder = None
+    if bag_dir is not None and recorder is not None and recorder.poll() is None:
+        seconds = RECORDER_CATCH_UP
     try:
-        settle(runner, RECORDER_CATCH_UP)
+        settle(runner, seconds)
     except KeyboardInterrupt:
         pass
 
