@@ -146,7 +146,8 @@ class Runner:
         self.node = rclpy.create_node('aj_runner', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.node.create_subscription(StepEvent, 'step', self._on_step, EVENT)
+        self._step_type, self._event_qos = StepEvent, EVENT
+        self._step_subscription = None
         for level in spec.judged_levels:
             self.node.create_subscription(JudgeVerdict, f'{level}/verdict',
                                           lambda msg, lv=level: self.metrics.on_verdict(lv, msg),
@@ -155,6 +156,22 @@ class Runner:
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
         self.last_step_at = None
+
+    def subscribe_steps(self, timeout: float = 30.0) -> None:
+        """Subscribe `step` once every judge's verdict publisher has been discovered.
+
+        The env starts the first episode only when all its `step` subscribers, the runner's
+        among them, have matched; so the run cannot begin before the runner hears the judges
+        (a judge killed before the runner matched it would take its verdicts with it).
+        """
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and any(
+                self.node.count_publishers(f'{level}/verdict') < 1
+                for level in self.spec.judged_levels):
+            self.spin(0.05)
+            self.check_nodes()
+        self._step_subscription = self.node.create_subscription(
+            self._step_type, 'step', self._on_step, self._event_qos)
 
     def ticks_per_second(self) -> float:
         """Steady-state rate: step events per wall second from the first to the newest
@@ -252,6 +269,7 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         group.start()
+        runner.subscribe_steps()
         while not runner.done():
             runner.spin(0.05)
             runner.check_nodes()
