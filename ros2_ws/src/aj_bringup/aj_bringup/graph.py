@@ -132,7 +132,8 @@ def _child_env() -> dict:
 class Runner:
     """The runner node: counts the run, prints progress, watches the processes."""
 
-    def __init__(self, spec: RunSpec, group: NodeGroup, out=sys.stdout):
+    def __init__(self, spec: RunSpec, group: NodeGroup, out=sys.stdout,
+                 steps_now: bool = True):
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -152,6 +153,9 @@ class Runner:
             self.node.create_subscription(JudgeVerdict, f'{level}/verdict',
                                           lambda msg, lv=level: self.metrics.on_verdict(lv, msg),
                                           EVENT)
+        if steps_now:  # else subscribe_steps() once the graph is started
+            self._step_subscription = self.node.create_subscription(
+                StepEvent, 'step', self._on_step, EVENT)
         self.started = time.monotonic()
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
@@ -164,6 +168,8 @@ class Runner:
         among them, have matched; so the run cannot begin before the runner hears the judges
         (a judge killed before the runner matched it would take its verdicts with it).
         """
+        if self._step_subscription is not None:
+            return
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and any(
                 self.node.count_publishers(f'{level}/verdict') < 1
@@ -264,7 +270,7 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
                  f'{spec.mode}, judges: {", ".join(spec.judged_levels) or "none"}; '
                  f'nodes: {", ".join(s.name for s in specs)}\n')
     stream.flush()
-    runner = Runner(spec, group, out=stream)
+    runner = Runner(spec, group, out=stream, steps_now=False)
     status = 0
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
