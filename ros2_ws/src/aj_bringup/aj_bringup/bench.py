@@ -40,8 +40,23 @@ def bench_agents(repeats: int, episodes: int = 5) -> dict:
 
 
 def bench_env(repeats: int) -> None:
+    """The env core's intervals/s, then the env node's in lockstep (answered by the random
+    node, no recorder: the env's own rate over DDS), steady state, min and median."""
+    import json
+    from aj_bringup.graph import run_graph
     from aj_sim.bench import bench_env as core_bench
     core_bench(repeats=repeats)
+    rates = []
+    for k in range(min(repeats, 3)):
+        spec = RunSpec(preset='random', episodes=2, seed=1 + k, max_steps=1500)
+        with tempfile.TemporaryDirectory(prefix='aj-bench-') as tmp:
+            out = os.path.join(tmp, 'run')
+            if run_graph(spec, out=out, record=False, report=False, stream=io.StringIO()):
+                raise RuntimeError(f'env node run {k + 1} failed')
+            with open(os.path.join(out, 'run.json')) as f:
+                rates.append(json.load(f)['ticks_per_second'])
+    print(f'env node lockstep (answered by the random node, no recorder): {_summary(rates)} '
+          f'command intervals/s over {len(rates)} runs', flush=True)
 
 
 def bench_graph(repeats: int, preset: str = 'shrl', episodes: int = 3) -> None:
