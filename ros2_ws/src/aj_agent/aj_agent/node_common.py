@@ -279,6 +279,11 @@ def run(node_class, args=None) -> None:
         rclpy.spin(node)  # SingleThreadedExecutor: the EventsExecutor of this rclpy does not
     except (KeyboardInterrupt, ExternalShutdownException):  # fire timers in spin()
         pass
+    except RuntimeError:
+        # A signal shut the context down while the executor was taking a message (this rclpy
+        # then fails inside take_message): a shutdown like the others, not a crash.
+        if rclpy.ok():
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
