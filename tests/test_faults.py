@@ -9,7 +9,9 @@
   reads every step event up to the last complete chunk (the runner's count minus at most what
   the flush policy leaves unwritten: 500 messages or 0.5 s).
 - `--respawn`: a killed judge is restarted and the run finishes; while it is gone the env,
-  waiting in lockstep, times out, holds the last command and warns.
+  waiting in lockstep, times out, holds the last command and warns. A killed tactician,
+  strategist or root is restarted and takes its level over at the first tick after its start
+  (history skipped).
 - SIGKILL of the runner itself: every node gets SIGTERM from the kernel (procs: PDEATHSIG), no
   orphan is left, and the recorder closes a complete bag.
 - Start order: nodes started in any order and with delays find each other and the run equals
@@ -218,26 +220,42 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
             f'restarted; {summary}')
 
 
-@pytest.mark.xfail(strict=True, reason='aj_agent/sync.py: a restarted tactician gets the '
-                   'transient-local history of step events, whose sensor readings never come, '
-                   'and waits on the oldest one forever (PrimitiveDriver.pump)')
-def test_respawn_restarts_a_killed_tactician(tmp_path, ros_domain):
-    """A respawned learner starts with an empty table; it must at least take over commanding."""
+@pytest.mark.parametrize('name', ['tactician', 'strategist', 'root'])
+def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, name):
+    """A respawned learner starts with an empty table; it must at least take over its level.
+
+    The new node is handed the transient-local history of its decision topics (`step`,
+    `strategy`, the statuses of the level below), whose sensor readings never come (sensor
+    topics are volatile): it skips those ticks, says so in one line, and resumes at the first
+    tick published after it started; a level that waits for the restarted one gives up the tick
+    the env moved past and asks again (aj_agent.sync)."""
     env = child_env(AJ_LOCKSTEP_TIMEOUT=0.3)
     run = AjRun(*RUN, '--respawn', out=tmp_path / 'run', env=env)
     try:
         run.wait_for(rf'^episode 1/{EPISODES}:', 120)
-        run.kill('tactician')
-        run.wait_for(r"^warning: node 'tactician' exited with code -9", 30)
-        # give the new tactician time to start and match, then count the held ticks
-        assert wait_until(lambda: run.log('tactician').count('tactician: seed') >= 2, 30)
+        run.kill(name)
+        run.wait_for(rf"^warning: node '{name}' exited with code -9", 30)
+        # give the new node time to start and match, then count the held ticks
+        assert wait_until(lambda: run.log(name).count(f'{name}: seed') >= 2, 30)
         time.sleep(3.0)
         held = len(re.findall('holding the last command', run.log('env')))
+        episodes_then = len(re.findall(r'^episode \d+/', run.output, re.M))
         time.sleep(2.0)
         held_later = len(re.findall('holding the last command', run.log('env')))
+        # and the run goes on: another episode ends (or the run has finished)
+        goes_on = wait_until(lambda: run.proc.poll() == 0 or len(
+            re.findall(r'^episode \d+/', run.output, re.M)) > episodes_then, 60)
     finally:
         run.close()
     assert held_later == held, f'the env still holds commands: {held} -> {held_later}'
+    assert goes_on, run.output
+    log = run.log(name)
+    resumed = re.findall(r'skipped (\d+) ticks from episode \d+ tick \d+ on: their sensor '
+                         r'readings never came .*; resumed at episode (\d+) tick (\d+)', log)
+    assert len(resumed) == 1, log[-3000:]
+    assert 'Traceback' not in log
+    figures(f'respawn {name}: skipped {resumed[0][0]} history ticks, resumed at episode '
+            f'{resumed[0][1]} tick {resumed[0][2]}; the env held {held} ticks in all')
 
 
 def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros_domain):

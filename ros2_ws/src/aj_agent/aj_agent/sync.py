@@ -26,6 +26,22 @@ Inputs may arrive in any order (DDS gives no order between topics); ticks are pr
 comes (a judge rejected the proposal) is given up on once a later step event has arrived: the
 env has then moved on with its last command.
 
+A restarted node (``aj run --respawn``) is handed the transient-local history of the decision
+topics (step events, statuses, strategies, verdicts: keep last 1000) but never the readings of
+those ticks (sensor topics are volatile). A tick whose readings can never come is *missed*: for a
+kind it needs, no reading of the tick's stamp is held but a newer one is (DDS delivers a topic in
+order, so the reading of that stamp was published before this node matched, or lost). A driver
+skips missed ticks in order and resumes at the first tick it holds the readings of: after a
+restart that is the first tick the env publishes once the node is up (the tick the env was
+waiting for when the node started was published before it, so the env first times out on it and
+holds the last command). The driver notes the skip in one warning line. A level that waits for
+the choice of the level above (tactician: the strategy; strategist: the root option) gives the
+wait up once the env has moved past the tick (a later step event, or a later reading): a
+restarted upper level skipped that tick, so the choice never comes; the tactician then reports
+NO_OPTION at its next tick and the levels above choose afresh, as at an episode start. A
+restarted learner starts with the tables its core was built with (empty, unless they were
+loaded): what it had learnt before the fault is lost.
+
 Realtime. The primitive-level drivers decide on the node's 1 s sim-time timer
 (:meth:`PrimitiveDriver.on_timer`) with the newest step event and the newest reading of each
 sensor (depth 1: newer replaces older, as in the paper's queue threading, Section IV.A); step
@@ -123,6 +139,21 @@ class ObservationAssembler:
             values[kind] = readings[min(index, len(readings) - 1)]
         return self._build(values)
 
+    def missed(self, stamp: int) -> bool:
+        """Whether a reading of ``stamp`` can never come: for some needed kind none of that
+        stamp is held but a newer one is (a topic is delivered in order; see the module doc)."""
+        stamp = int(stamp)
+        for kind in self.needs:
+            newest = self._newest.get(kind)
+            if newest is not None and newest[0] > stamp and \
+                    not self._by_kind[kind].get(stamp):
+                return True
+        return False
+
+    def newer_than(self, stamp: int) -> bool:
+        """Whether a reading of some needed kind stamped after ``stamp`` is held."""
+        return any(newest[0] > int(stamp) for newest in self._newest.values())
+
     def newest(self):
         """The Observation from the newest reading of each kind (realtime), or None."""
         if any(kind not in self._newest for kind in self.needs):
@@ -153,6 +184,9 @@ class _Driver:
         self.warnings: List[str] = []
         #: Number of decisions published.
         self.decisions = 0
+        #: Ticks skipped because their readings can never come (see the module doc).
+        self.skipped = 0
+        self._skipping: Optional[Tuple[Tuple[int, int], int]] = None  # first skipped, count
 
     def on_sensor(self, kind: str, stamp: int, value) -> List[Out]:
         self.sensors.add(kind, stamp, value)
@@ -204,8 +238,25 @@ class _Driver:
         self.core.on_verdict(verdict)
         return True
 
+    def _missed(self, key, stamp: int) -> bool:
+        """Lockstep: skip input ``key`` if its readings can never come (True if skipped)."""
+        if not self.lockstep or not self.sensors.missed(stamp):
+            return False
+        self.skipped += 1
+        first, count = self._skipping or (key, 0)
+        self._skipping = (first, count + 1)
+        self._processed = key
+        return True
+
     def _taken(self, key, stamp) -> None:
         """Bookkeeping once the input of ``key`` is taken."""
+        if self._skipping is not None:
+            (episode, tick), count = self._skipping
+            self.warnings.append(
+                f'skipped {count} ticks from episode {episode} tick {tick} on: their sensor '
+                f'readings never came (history from before this node started, or lost '
+                f'samples); resumed at episode {key[0]} tick {key[1]}')
+            self._skipping = None
         self._processed = key
         self._last_decision = None
         for k in [k for k in self._verdicts if k < key]:
@@ -269,6 +320,9 @@ class PrimitiveDriver(_Driver):
             if self._blocked() or not self._steps:
                 break
             key = min(self._steps)
+            if self._missed(key, self._steps[key][0]):
+                del self._steps[key]
+                continue
             later = len(self._steps) > 1
             obs = self._readings(self._steps[key][0], key, later)
             if obs is None or not self._verdict_ready(later):
@@ -330,6 +384,13 @@ class TacticianDriver(PrimitiveDriver):
         key, stamp, obs = self._waiting
         option = self._strategies.pop(key, None)
         if option is None:
+            if self.lockstep and any(k > key for k in self._steps):
+                # The env moved on without a command for this tick (it timed out): the
+                # strategy will not come (a restarted strategist skipped the tick). Go on
+                # without one; the next tick reports NO_OPTION and the strategist chooses.
+                self._waiting = None
+                self.warnings.append(f'no strategy for episode {key[0]} tick {key[1]} came '
+                                     f'before the env moved on; asking again at the next tick')
             return []
         self._waiting = None
         for k in [k for k in self._strategies if k < key]:
@@ -382,6 +443,9 @@ class _StatusDriver(_Driver):
                 break
             key = min(self._statuses)
             stamp, termination = self._statuses[key]
+            if self._missed(key, stamp):
+                del self._statuses[key]
+                continue
             ending = int(termination.reason) == REASON_EPISODE_END
             later = len(self._statuses) > 1
             if ending:  # no decision follows: no readings needed
@@ -420,6 +484,13 @@ class StrategistDriver(_StatusDriver):
         key, stamp, obs = self._waiting
         option = self._root_options.pop(key, None)
         if option is None:
+            if self.lockstep and self.sensors.newer_than(stamp):
+                # The env moved on without a command for this tick (it timed out): the root
+                # option will not come (a restarted root skipped the tick). The tactician,
+                # left without a strategy, reports NO_OPTION at a later tick: a new hand-back.
+                self._waiting = None
+                self.warnings.append(f'no root option for episode {key[0]} tick {key[1]} came '
+                                     f'before the env moved on; waiting for the next status')
             return []
         self._waiting = None
         for k in [k for k in self._root_options if k < key]:
