@@ -216,6 +216,14 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
     summary = env_summary(log)
     assert summary is not None and summary['held'] == len(held) >= 1, summary
     assert summary['episodes'] == 3
+    # the new judge decided none of the latched history and said so in one line; the env may
+    # still drop as stale what the actor proposed while the new judge was being discovered
+    # (published after its start, so not history: at most one per tick held), never the history
+    assert summary['stale'] <= summary['held'], summary
+    skipped = re.findall(r'\[INFO\].*started into a run in progress: skipped (\d+) proposals',
+                         judge_log)
+    assert len(skipped) == 1 and int(skipped[0]) >= 1, judge_log[-2000:]
+    assert 'rejected' not in judge_log and 'Traceback' not in judge_log
     figures(f'respawn judge: {len(held)} ticks held by the env (timeout 0.3 s) while the judge '
             f'restarted; {summary}')
 

@@ -15,6 +15,14 @@ episode e up to tick k has been processed (step event k reports the transition i
 earlier-arriving proposals wait in a FIFO. So DDS reordering between the two topics cannot change
 a verdict, and the node decides exactly what the batch runner decides for the same seed.
 
+Restart (``aj run --respawn``): a judge that starts while the run goes on is handed the
+transient-local history of ``proposed`` and ``step``. It takes the step events (they only close
+episodes and accumulate unsafe flags) but not the proposals published before it started: the
+env has moved past them (or waits for one it will time out on, the judge cannot tell which), so
+a verdict and an output for them would only be dropped as stale by the env and the actor. It
+says how many it skipped in one info line, once the first live proposal comes, and decides from
+there with the probabilities it was built with (a restarted judge knows no state).
+
 Parameters: ``level``, ``preset`` (Table 3 row) and the explicit ``j0``, ``phi``, ``rho``,
 ``lower_bound``, ``upper_bound`` whose defaults come from that row, ``unsafe_after_backup``,
 ``seed``, ``unsafe``, ``backup``, ``backup_action`` (read-only), and ``enabled`` (may be set at
@@ -24,6 +32,7 @@ run time, also through the std_srvs/SetBool service ``~/set_enabled``).
 from __future__ import annotations
 
 import sys
+import time
 from collections import deque
 
 import rclpy
@@ -67,6 +76,9 @@ class JudgeNode(Node):
     """Judge of one hierarchy level, configured by parameters."""
 
     def __init__(self, **kwargs):
+        #: Wall time [ns] before any subscription exists: a proposal published earlier is
+        #: history of a run in progress (a restart), delivered because the topic is latched.
+        self._started_ns = time.time_ns()
         super().__init__('judge', **kwargs)
         try:
             self._level_judge = self._configure()
@@ -79,12 +91,15 @@ class JudgeNode(Node):
         self._stepped = None      # (episode, tick) of the newest step event processed
         self.rejected = 0         # malformed or out-of-order proposals dropped
         self.decided = 0
+        self.history = 0          # proposals published before this judge started, skipped
+        self._live = False        # a proposal published after the start has come
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._verdict_pub = self.create_publisher(JudgeVerdict, 'verdict', DECISION_QOS)
         self._output_pub = self.create_publisher(self._msg_type, 'output', DECISION_QOS)
         self.create_subscription(StepEvent, 'step', self._on_step, DECISION_QOS)
-        self.create_subscription(self._msg_type, 'proposed', self._on_proposal, DECISION_QOS)
+        self.create_subscription(self._msg_type, 'proposed', self._on_proposal_with_info,
+                                 DECISION_QOS)
         self.create_service(SetBool, '~/set_enabled', self._on_set_enabled)
         cfg = self._level_judge.judge.config
         self.get_logger().info(
@@ -185,7 +200,23 @@ class JudgeNode(Node):
         self._stepped = (int(msg.episode), int(msg.tick))
         self._release()
 
-    def _on_proposal(self, msg) -> None:
+    def _on_proposal_with_info(self, msg, info) -> None:
+        """The subscription callback: rclpy passes the message info (source timestamp) to a
+        callback of two parameters."""
+        self._on_proposal(msg, info)
+
+    def _on_proposal(self, msg, info=None) -> None:
+        if info is not None and info.get('source_timestamp', self._started_ns) \
+                < self._started_ns:
+            self.history += 1   # history of a run in progress: nothing to act on
+            return
+        if not self._live:
+            self._live = True
+            if self.history:
+                self.get_logger().info(
+                    f'started into a run in progress: skipped {self.history} proposals '
+                    f'published before this judge started; deciding from episode '
+                    f'{msg.episode} tick {msg.tick} on')
         if isinstance(msg, OptionChoice) and msg.terminated:
             self._pending.append((msg, None))  # not a choice: forwarded as is, in order
         else:

@@ -323,3 +323,45 @@ def test_bad_parameters_exit_2_with_one_line(tmp_path, domain, params):
     lines = [line for line in out.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
     assert any(name in lines[0] for name in params), lines[0]
+
+
+def test_a_restarted_judge_skips_the_history_of_a_run_in_progress(tmp_path, domain):
+    """A judge started while the run goes on (aj run --respawn) is handed the latched history
+    of `proposed` and `step`: it decides none of those proposals (no verdict, no output for
+    the env to drop as stale), says so in one info line, and judges the live ticks."""
+    seed = 5
+    harness = Harness(PrimitiveCommand)
+    judge = None
+    try:
+        history = 12
+        for tick in range(history):   # the run before the restart: steps and proposals
+            harness.step.publish(step_event(tick, collision=tick % 4 == 1))
+            harness.proposed.publish(PrimitiveCommand(direction=RIGHT, option=UP, tick=tick,
+                                                      state_key=f'h{tick}'))
+        judge = JudgeProcess(tmp_path, level='tactician', seed=seed)
+        harness.wait_matched(judge)
+        harness.spin_until(lambda: False, 1.0)   # the history reaches the new judge
+        assert harness.outputs == [] and harness.verdicts == []
+        ref = LevelJudge.for_level('tactician', TABLE3[1], seed)
+        for tick in range(history):
+            ref.on_step(step_event(tick, collision=tick % 4 == 1))
+        for tick in range(history, history + 5):
+            step = step_event(tick)
+            ref.on_step(step)
+            cmd = PrimitiveCommand(direction=RIGHT, option=UP, tick=tick, state_key=f'l{tick}')
+            expected = ref.decide(Proposal(RIGHT, cmd.state_key, UP, tick, 0))
+            verdict, output = exchange(harness, cmd, step)
+            assert_same_verdict(verdict, expected)
+            assert output.tick == tick
+        assert [v.tick for v in harness.verdicts] == list(range(history, history + 5))
+        assert judge.stop() == 0
+        log = judge.output()
+        lines = [line for line in log.splitlines() if 'run in progress' in line]
+        assert lines and len(lines) == 1, log
+        assert '[INFO]' in lines[0] and f'skipped {history} proposals' in lines[0] and \
+            f'deciding from episode 0 tick {history} on' in lines[0], lines[0]
+        assert 'rejected' not in log and 'WARN' not in log and 'Traceback' not in log, log
+    finally:
+        harness.close()
+        if judge is not None:
+            judge.stop()
