@@ -45,6 +45,14 @@ MAX_RESTARTS = 5
 RECORDER_CATCH_UP = 3.5
 #: Wall seconds every node gets after the last step before it is stopped [s].
 NODE_SETTLE = 0.5
+#: The env's sensor rate in lockstep [Hz, sim time]: one reading per command tick (every 1 s
+#: of sim time), which is every reading a lockstep agent uses (it decides on the readings
+#: stamped at the tick). The env node's own default (10 Hz) stays for realtime runs, where
+#: agents act on the newest reading. In lockstep the readings between ticks only cost: every
+#: one is a DDS message to each sensor subscriber and the recorder, and /clock goes with them
+#: (a callback in every use_sim_time node); at 10 Hz they took two thirds of the graph's CPU
+#: time per tick (README, Benchmarks).
+LOCKSTEP_SENSOR_RATE = 1.0
 
 
 class NodeDied(RuntimeError):
@@ -105,6 +113,8 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
            'episodes': spec.episodes, 'mode': spec.mode, 'rtf': float(spec.rtf),
            'battery': spec.battery_on, 'lockstep_timeout': lockstep_timeout(),
            'start_subscribers': step_subscribers}
+    if spec.mode == 'lockstep':
+        env['sensor_rate'] = LOCKSTEP_SENSOR_RATE
     if spec.max_steps is not None:
         env['max_steps'] = spec.max_steps
     params = {'env': env}
@@ -136,8 +146,8 @@ class Runner:
                  steps_now: bool = True):
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from aj_msgs.msg import JudgeVerdict, StepEvent
+        from aj_bringup.executors import make_executor
         from aj_bringup.qos import EVENT
 
         self.spec, self.group, self.out = spec, group, out
@@ -145,7 +155,7 @@ class Runner:
         self.context = Context()
         rclpy.init(context=self.context, args=['--ros-args', '-r', f'__ns:={NAMESPACE}'])
         self.node = rclpy.create_node('aj_runner', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
         self._step_type, self._event_qos = StepEvent, EVENT
         self._step_subscription = None

@@ -37,12 +37,13 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 ParameterType)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aj_bringup import qos as aj_qos
 from aj_bringup.bag import MAX_CHUNK_SIZE, BagError, BagWriter, leading_stamp_ns
+from aj_bringup.executors import make_executor
 
 CLOCK_TOPIC = '/clock'
 ROSOUT_TOPIC = '/rosout'
@@ -270,7 +271,7 @@ def main(args=None) -> int:
         sys.stderr.write(f'error: recorder: {_error_line(err)}\n')
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
+    executor = make_executor()  # EventsExecutor: a dozen messages per tick (aj_bringup.executors)
     executor.add_node(node)
     try:
         while rclpy.ok() and not stop.is_set():
