@@ -91,10 +91,16 @@ from typing import Optional, Tuple, Union
 import numpy as np
 
 from aj_agent.discretise import (CRITICAL, MotionDiscretiser, RootDiscretiser,
-                                 StrategistDiscretiser, from_settings)
+                                 StrategistDiscretiser, StrategyFrameDiscretiser,
+                                 from_settings)
 from aj_agent.sarsa import Sarsa, SarsaConfig, load_tables, save_tables
 from aj_judge.judge import Proposal
 from aj_sim.directions import DIRECTIONS, DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP
+
+#: State frames of the tactician's tables (TacticianConfig.frame).
+FRAMES = ('world', 'strategy')
+#: Unit vectors of UP, RIGHT, DOWN, LEFT [-].
+_UNIT = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
 
 # aj_msgs/OptionChoice constants (mirrored; the cores do not import message types).
 LEVEL_ROOT, LEVEL_STRATEGIST, LEVEL_TACTICIAN = 0, 1, 2
@@ -190,6 +196,11 @@ class TacticianConfig:
     velocity_magnitudes: Tuple[float, ...] = (0.3, 0.9)
     #: Speed below which the UAV counts as stationary for the subgoal test [m/s].
     stationary_speed: float = 0.3
+    #: Subgoal test on the velocity toward the wall only (false: on the speed) [-].
+    stationary_along: bool = False
+    #: State frame of the strategy tables: 'world' (4 ranges, vx, vy) or 'strategy' (ranges
+    #: ahead / right / left, velocity along / across the strategy) [-].
+    frame: str = 'world'
     #: Maximum ticks of one direction strategy (then REASON_STEP_CAP) [ticks].
     step_cap: int = 30
     #: Pseudo-reward added to the primitive reward when the subgoal is reached [-].
@@ -208,6 +219,10 @@ class TacticianConfig:
         _check_thresholds('range_thresholds', self.range_thresholds)
         _check_thresholds('velocity_magnitudes', self.velocity_magnitudes)
         _check_number('stationary_speed', self.stationary_speed, 0.0, low_open=True)
+        if not isinstance(self.stationary_along, bool):
+            raise ValueError(f'stationary_along: must be a bool, got {self.stationary_along!r}')
+        if self.frame not in FRAMES:
+            raise ValueError(f"frame: must be one of {', '.join(FRAMES)}, got {self.frame!r}")
         _check_number('step_cap', self.step_cap, 1, integer=True)
         _check_number('subgoal_reward', self.subgoal_reward)
         _check_number('full_battery', self.full_battery, 0.0, 100.0, low_open=True)
@@ -238,6 +253,8 @@ class StrategistConfig:
     subgoal_range: float = 1.0
     #: Subgoal test of the tactician, for the mask: stationary speed [m/s].
     stationary_speed: float = 0.3
+    #: Subgoal test of the tactician, for the mask: velocity toward the wall only [-].
+    stationary_along: bool = False
     #: Strategies per root EXPLORE option with the battery model (Section V.G: 5) [-].
     max_strategies: int = 5
 
@@ -255,6 +272,8 @@ class StrategistConfig:
             raise ValueError(f'mask_satisfied: must be a bool, got {self.mask_satisfied!r}')
         _check_number('subgoal_range', self.subgoal_range, 0.0, low_open=True)
         _check_number('stationary_speed', self.stationary_speed, 0.0, low_open=True)
+        if not isinstance(self.stationary_along, bool):
+            raise ValueError(f'stationary_along: must be a bool, got {self.stationary_along!r}')
         _check_number('max_strategies', self.max_strategies, 1, integer=True)
         return self
 
@@ -454,11 +473,18 @@ def _load_into(path, level, targets: dict, *discretisers) -> dict:
     return meta
 
 
-def subgoal_holds(strategy: int, obs, critical_range: float, stationary_speed: float) -> bool:
+def subgoal_holds(strategy: int, obs, critical_range: float, stationary_speed: float,
+                  along: bool = False) -> bool:
     """Stationary near a wall in the strategy's direction (Section IV.B): the range that way
-    is Critical (< ``critical_range``) and the speed is below ``stationary_speed``."""
+    is Critical (< ``critical_range``) and the speed is below ``stationary_speed`` -- or,
+    with ``along``, the velocity component toward that wall is (sideways drift allowed)."""
+    if obs.ranges[strategy] >= critical_range:
+        return False
     vx, vy = obs.velocity
-    return obs.ranges[strategy] < critical_range and math.hypot(vx, vy) < stationary_speed
+    if along:
+        ux, uy = _UNIT[strategy]
+        return abs(vx * ux + vy * uy) < stationary_speed
+    return math.hypot(vx, vy) < stationary_speed
 
 
 # -- the recharge policy -----------------------------------------------------------------------
@@ -504,8 +530,10 @@ class Tactician:
                  report_gamma: Optional[float] = None):
         self.config = config.validate()
         self.rng = _check_rng(rng)
-        self.discretiser = MotionDiscretiser(config.range_thresholds,
-                                             config.velocity_magnitudes)
+        frame_class = StrategyFrameDiscretiser if config.frame == 'strategy' \
+            else MotionDiscretiser
+        self.discretiser = frame_class(config.range_thresholds, config.velocity_magnitudes)
+        self._framed = config.frame == 'strategy'
         n = self.discretiser.n_states
         self.tables = tuple(Sarsa(n, len(DIRECTIONS), config.sarsa, self.rng)
                             for _ in DIRECTIONS)
@@ -526,18 +554,26 @@ class Tactician:
         self._encoded = None   # (obs, s, key) cache
 
     def _encode(self, obs):
-        if self._encoded is None or self._encoded[0] is not obs:
-            s, key = self.discretiser.encode(obs)
-            self._encoded = (obs, s, key)
+        strategy = self.strategy if self._framed else NO_OPTION
+        if self._encoded is None or self._encoded[0] is not obs \
+                or self._encoded[3] != strategy:
+            if self._framed:
+                s, key = self.discretiser.encode(obs, strategy)
+            else:
+                s, key = self.discretiser.encode(obs)
+            self._encoded = (obs, s, key, strategy)
         return self._encoded[1], self._encoded[2]
 
     def key(self, strategy: int, obs) -> str:
         """State key the judge sees: strategy and motion state, e.g. 'S1|X,F,F,C|0,+'."""
+        if self._framed and strategy != self.strategy:
+            return f'S{strategy}|{self.discretiser.encode(obs, strategy)[1]}'
         return f'S{strategy}|{self._encode(obs)[1]}'
 
     def subgoal_reached(self, strategy: int, obs) -> bool:
         """Stationary near a wall in the strategy's direction (Section IV.B)."""
-        return subgoal_holds(strategy, obs, self._critical, self.config.stationary_speed)
+        return subgoal_holds(strategy, obs, self._critical, self.config.stationary_speed,
+                             self.config.stationary_along)
 
     def observe(self, tick: int, episode: int, obs, step) -> Optional[Termination]:
         """Take the env step of tick k: learn, and report the end of the strategy if it ended."""
@@ -742,7 +778,8 @@ class Strategist:
             return None
         cfg = self.config
         allowed = tuple(d for d in DIRECTIONS
-                        if not subgoal_holds(d, obs, cfg.subgoal_range, cfg.stationary_speed))
+                        if not subgoal_holds(d, obs, cfg.subgoal_range, cfg.stationary_speed,
+                                             cfg.stationary_along))
         return allowed if 0 < len(allowed) < len(DIRECTIONS) else None
 
     def propose(self, obs, tick: int, episode: int) -> Proposal:

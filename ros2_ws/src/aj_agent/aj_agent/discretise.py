@@ -192,6 +192,49 @@ class MotionDiscretiser(Discretiser):
         return index, key
 
 
+#: Unit vectors of the directions UP, RIGHT, DOWN, LEFT (aj_sim.directions order).
+_UNIT = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
+
+
+class StrategyFrameDiscretiser(MotionDiscretiser):
+    """The tactician's motion state in the frame of its strategy (``frame: strategy``).
+
+    For strategy d (UP, RIGHT, DOWN, LEFT) the ranges are read ahead (direction d), to the
+    right of it (d + 1) and to the left of it (d + 3), and the velocity is split into its
+    component along d and across it (toward d + 1). The range behind is left out: a strategy
+    flies away from it. Why: every strategy is the same task turned by a quarter, and what
+    decides it -- the wall ahead, the walls beside, how fast the UAV closes on the wall and
+    drifts sideways -- reads the same in every strategy's frame; 3^3 * 5 * 5 = 675 states
+    instead of 2025 (each strategy keeps its own table). index = ((r_ahead * R + r_right) * R
+    + r_left) * V * V + v_along * V + v_across; key ``'A:X,C,F|+,0'``.
+    """
+
+    kind = 'strategy_frame'
+
+    def __init__(self, range_thresholds=(1.0, 2.5), velocity_magnitudes=(0.3, 0.9)):
+        super().__init__(range_thresholds, velocity_magnitudes)
+        self.n_states = self.ranges.n ** 3 * self.velocity.n ** 2
+
+    def encode(self, obs, strategy: int = 0) -> Tuple[int, str]:
+        if strategy not in (0, 1, 2, 3):
+            strategy = 0  # no direction strategy active (e.g. RECHARGE): the world frame
+        rb, vb = self.ranges, self.velocity
+        b = rb.bin
+        ranges = obs.ranges
+        ahead, right, left = (b(ranges[strategy]), b(ranges[(strategy + 1) % 4]),
+                              b(ranges[(strategy + 3) % 4]))
+        ux, uy = _UNIT[strategy]
+        vx, vy = obs.velocity
+        along = vb.bin(vx * ux + vy * uy)
+        across = vb.bin(vx * uy - vy * ux)  # component toward the right of the strategy
+        nr, nv = rb.n, vb.n
+        index = ((ahead * nr + right) * nr + left) * nv * nv + along * nv + across
+        labels, vlabels = rb.labels, vb.labels
+        key = (f'A:{labels[ahead]},{labels[right]},{labels[left]}'
+               f'|{vlabels[along]},{vlabels[across]}')
+        return index, key
+
+
 class StrategistDiscretiser(Discretiser):
     """The strategist's state: coarse long ranges, an optional landmark cell, the previous
     strategy.
@@ -309,7 +352,8 @@ class RootDiscretiser(Discretiser):
         return index, key
 
 
-KINDS = {'motion': MotionDiscretiser, 'strategist': StrategistDiscretiser,
+KINDS = {'motion': MotionDiscretiser, 'strategy_frame': StrategyFrameDiscretiser,
+         'strategist': StrategistDiscretiser,
          'root': RootDiscretiser}
 
 
@@ -327,6 +371,7 @@ def describe(discretiser: Discretiser) -> dict:
     return {**discretiser.settings(), 'n_states': discretiser.n_states}
 
 
-__all__ = ['Bins', 'SignedBins', 'MotionDiscretiser', 'StrategistDiscretiser', 'RootDiscretiser',
+__all__ = ['Bins', 'SignedBins', 'MotionDiscretiser', 'StrategyFrameDiscretiser',
+           'StrategistDiscretiser', 'RootDiscretiser',
            'range_bins', 'numbered', 'recharge_direction', 'from_settings', 'describe',
            'RANGE_LABELS', 'VELOCITY_LABELS', 'CRITICAL']

@@ -93,7 +93,8 @@ class HierarchicalAgent:
         # The strategist's mask uses the tactician's subgoal test (one source of truth).
         strategist_config = dataclasses.replace(
             c.strategist, subgoal_range=c.tactician.range_thresholds[0],
-            stationary_speed=c.tactician.stationary_speed)
+            stationary_speed=c.tactician.stationary_speed,
+            stationary_along=c.tactician.stationary_along)
         self.strategist = Strategist(strategist_config, component_rng(seed, 'strategist'),
                                      battery=self.battery)
         self.root = Root(c.root, component_rng(seed, 'root'), battery=self.battery)

@@ -1,8 +1,11 @@
 """Tabular SARSA (paper Section II.B, Eq. 3) and its SMDP form for temporally extended options.
 
 Plain numpy; no rclpy. One :class:`Sarsa` is one dense Q table ``q[state, action]`` initialised
-at 0 (optimistic here: every reward of the task is <= 0, so untried actions look best and the
-learner explores systematically). The learner draws only from the generator it was given:
+at ``q_init`` (default 0: optimistic here, since every reward of the task is <= 0, so untried
+actions look best and the learner tries every action of a state before it repeats one; a
+negative ``q_init`` near -1 / (1 - gamma), the value of wandering for ever, makes untried
+actions look as bad as that, so the learner keeps to what it has tried and explores only with
+epsilon -- measured in the README's design notes). The learner draws only from the generator it was given:
 
 * :meth:`Sarsa.select` makes one ``rng.random()`` draw (explore or not), then either one
   ``rng.integers(n_actions)`` draw (explore: uniform over all actions) or, when several actions
@@ -46,6 +49,8 @@ class SarsaConfig:
     gamma: float = 0.95
     #: Exploration probability of the epsilon-greedy policy (Table 1: 0.05), 0..1 [-].
     epsilon: float = 0.05
+    #: Initial value of every Q entry (0: optimistic for this task's rewards <= 0) [-].
+    q_init: float = 0.0
 
     def validate(self) -> 'SarsaConfig':
         """Raise ValueError naming the offending field; return self when valid."""
@@ -81,7 +86,7 @@ class Sarsa:
         self.rng = _check_rng(rng)
         self.n_states = int(n_states)
         self.n_actions = int(n_actions)
-        self.q = np.zeros((self.n_states, self.n_actions))
+        self.q = np.full((self.n_states, self.n_actions), float(self.config.q_init))
         #: Greedy evaluation mode: epsilon 0 and no learning.
         self.greedy = False
         self._alpha = float(config.alpha)

@@ -19,7 +19,8 @@ from aj_sim.seeding import component_rng
 #: The defaults of the mask's subgoal test are the tactician's defaults.
 DEFAULTS = dataclasses.replace(StrategistConfig(),
                                subgoal_range=TacticianConfig().range_thresholds[0],
-                               stationary_speed=TacticianConfig().stationary_speed)
+                               stationary_speed=TacticianConfig().stationary_speed,
+                               stationary_along=TacticianConfig().stationary_along)
 
 
 class StrategistNode(AgentNode):
