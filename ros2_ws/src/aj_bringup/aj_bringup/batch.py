@@ -38,10 +38,11 @@ def make_controller(spec: RunSpec):
     from aj_agent import hierarchy
     if spec.agent == 'random':
         return hierarchy.RandomController(seed=spec.seed)
+    settings = spec.agent_settings
     if spec.agent == 'flat':
-        return hierarchy.FlatController(seed=spec.seed)
-    return hierarchy.HierarchicalAgent(seed=spec.seed, judges=make_judges(spec),
-                                       battery=spec.battery_on)
+        return hierarchy.FlatController(settings.flat, seed=spec.seed)
+    return hierarchy.HierarchicalAgent(settings.hierarchy, seed=spec.seed,
+                                       judges=make_judges(spec), battery=spec.battery_on)
 
 
 def run_batch(spec: RunSpec, progress=None) -> RunMetrics:

@@ -106,6 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--battery', action='store_true', help='battery model on')
     run.add_argument('--max-steps', type=_positive_int, default=None,
                      help='episode step cap [command intervals]')
+    run.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
+                     help='agent settings (YAML: flat/tactician/strategist/root sections)')
     run.add_argument('--out', default=None, help='run folder (bag in OUT/bag/)')
     run.add_argument('--no-record', action='store_true', help='do not record a bag')
     run.add_argument('--respawn', action='store_true',
@@ -121,6 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument('--battery', action='store_true')
     exp.add_argument('--world', type=_existing_file, default=None)
     exp.add_argument('--max-steps', type=_positive_int, default=None)
+    exp.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
+                     help='agent settings (YAML: flat/tactician/strategist/root sections)')
     exp.add_argument('--out', default=None)
 
     rep = sub.add_parser('report', help='tables and figures of a bag, a run or an experiment')
@@ -148,7 +152,8 @@ def _cmd_run(args) -> int:
     from aj_bringup.presets import RunSpec
     spec = RunSpec(preset=args.preset, episodes=args.episodes, seed=args.seed,
                    judge_row=args.judge_preset, battery=True if args.battery else None,
-                   world=args.world, max_steps=args.max_steps, mode=args.mode, rtf=args.rtf)
+                   world=args.world, max_steps=args.max_steps, mode=args.mode, rtf=args.rtf,
+                   agent_config=args.agent_config)
     spec = spec.with_judge_switches(dict(args.judge)).validate()
     return run_graph(spec, out=args.out, record=not args.no_record, respawn=args.respawn)
 
@@ -158,6 +163,7 @@ def _cmd_experiment(args) -> int:
     return run_experiment(args.target, episodes=args.episodes, trials=args.trials,
                           seed=args.seed, workers=args.workers, judge_row=args.judge_preset,
                           battery=args.battery, world=args.world, max_steps=args.max_steps,
+                          agent_config=args.agent_config,
                           out=args.out)
 
 

@@ -137,13 +137,14 @@ def default_out(target: str) -> str:
 def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int = 1,
                    workers: int | None = None, judge_row: int = 1, battery: bool = False,
                    world: str | None = None, max_steps: int | None = None,
-                   out: str | None = None, report: bool = True, quiet: bool = False) -> int:
+                   agent_config: str | None = None, out: str | None = None, report: bool = True, quiet: bool = False) -> int:
     """Run (or resume) an experiment and write its report; return the exit status."""
     if target not in STUDIES and target not in PRESETS:
         raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
                          f'{", ".join(STUDIES)}; presets: {", ".join(PRESETS)}')
     base = RunSpec(preset='shrl', episodes=episodes, seed=seed, judge_row=judge_row,
-                   battery=True if battery else None, world=world, max_steps=max_steps)
+                   battery=True if battery else None, world=world, max_steps=max_steps,
+                   agent_config=os.path.abspath(agent_config) if agent_config else None)
     if target in PRESETS:
         dataclasses.replace(base, preset=target).validate()
     else:
@@ -156,7 +157,8 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
     with open(os.path.join(out, 'experiment.json'), 'w') as f:
         json.dump({'target': target, 'episodes': episodes, 'trials': trials, 'seed': seed,
                    'judge_row': judge_row, 'battery': battery, 'world': world,
-                   'max_steps': max_steps}, f, indent=2, sort_keys=True)
+                   'max_steps': max_steps, 'agent_config': base.meta()['agent_config']},
+                  f, indent=2, sort_keys=True)
         f.write('\n')
     if not quiet:
         print(f'experiment {target}: {len(tasks)} trials ({len(tasks) - len(todo)} already done), '

@@ -118,11 +118,16 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
     if spec.max_steps is not None:
         env['max_steps'] = spec.max_steps
     params = {'env': env}
+    settings = spec.agent_settings if spec.agent_config else None
     if spec.agent in ('random', 'flat'):
         params[spec.agent] = dict(agent_common, judged='tactician' in judged)
+        if settings is not None and spec.agent == 'flat':
+            params['flat'].update(settings.node_parameters('flat'))
     else:
         for level in LEVELS:
             params[level] = dict(agent_common, judged=level in judged, battery=spec.battery_on)
+            if settings is not None:  # the agent settings file, as node parameters
+                params[level].update(settings.node_parameters(level))
     for level in judged:  # the judge node takes j0, phi, rho, lower bound from the row
         params[f'judge_{level}'] = dict(common, level=level, preset=spec.judge_row)
     if bag_dir is not None:

@@ -89,6 +89,8 @@ class RunSpec:
     mode: str = 'lockstep'
     #: Real-time factor of realtime mode.
     rtf: float = 1.0
+    #: Agent settings file (YAML, aj_agent.agent_config); None: the learners' defaults.
+    agent_config: Optional[str] = None
 
     def validate(self) -> 'RunSpec':
         if self.preset not in PRESETS:
@@ -115,6 +117,7 @@ class RunSpec:
             raise ValueError(f'world: no such file: {self.world}')
         from aj_sim.world import load_world
         load_world(self.world_path)  # a malformed world fails here, naming file, key, problem
+        self.agent_settings  # a malformed agent settings file fails here, naming file and key
         return self
 
     @property
@@ -136,6 +139,12 @@ class RunSpec:
         return self.world or default_world()
 
     @property
+    def agent_settings(self):
+        """The learners' settings (aj_agent.agent_config.AgentSettings) of this run."""
+        from aj_agent.agent_config import load
+        return load(self.agent_config)
+
+    @property
     def judge_config(self) -> JudgeConfig:
         return judge_row(self.judge_row)
 
@@ -154,4 +163,5 @@ class RunSpec:
             'judge_row': self.judge_row, 'judge': dataclasses.asdict(self.judge_config),
             'battery': self.battery_on, 'world': os.path.basename(self.world_path),
             'max_steps': self.max_steps, 'mode': self.mode, 'rtf': self.rtf,
+            'agent_config': self.agent_settings.raw if self.agent_config else None,
         }

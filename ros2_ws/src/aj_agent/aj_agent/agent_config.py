@@ -1,0 +1,162 @@
+"""Agent settings files: the learners' parameters for in-process runs and node graphs alike.
+
+A YAML file with up to four sections, ``flat``, ``tactician``, ``strategist`` and ``root``,
+each a mapping of the level's parameter names -- the same names the agent nodes declare (the
+SARSA fields ``alpha``, ``gamma``, ``epsilon``, ``q_init`` flat beside the level's own), e.g.::
+
+    tactician: {frame: strategy, stationary_along: true, q_init: -30.0}
+    flat: {q_init: -20.0}
+
+Sections and keys left out keep their defaults. ``load(path)`` returns an :class:`AgentSettings`
+(the validated :class:`FlatConfig` and :class:`HierarchyConfig`); ``node_parameters(level)``
+gives the ``ros__parameters`` of that level's node, so ``aj experiment`` and ``aj run`` read
+one file the same way. Errors name the file, the section, the key and the reason. No rclpy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, Optional, Union
+
+import yaml
+
+from aj_agent.agents import (FlatConfig, HierarchyConfig, RootConfig, StrategistConfig,
+                             TacticianConfig)
+from aj_agent.sarsa import SarsaConfig
+
+SECTIONS = {'flat': FlatConfig, 'tactician': TacticianConfig, 'strategist': StrategistConfig,
+            'root': RootConfig}
+#: Fields the hierarchy copies from the tactician into the strategist (its option mask).
+_COPIED = ('subgoal_range', 'stationary_speed', 'stationary_along')
+
+
+class AgentConfigError(ValueError):
+    """A malformed agent settings file (the message names file, section, key, reason)."""
+
+
+def _coerce(default, value):
+    """The file's value in the type of the default (lists -> tuples, ints -> floats)."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f'must be true or false, got {value!r}')
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f'must be a number, got {value!r}')
+        return float(value)
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f'must be an integer, got {value!r}')
+        return value
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f'must be a list, got {value!r}')
+        return tuple(value)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ValueError(f'must be a string, got {value!r}')
+        return value
+    return value
+
+
+def _section(cls, values: dict, where: str):
+    """A config dataclass from a flat mapping of node parameter names."""
+    defaults = cls()
+    sarsa_names = {f.name for f in dataclasses.fields(SarsaConfig)}
+    own = {f.name for f in dataclasses.fields(cls) if f.name != 'sarsa'}
+    known = own | (sarsa_names if hasattr(defaults, 'sarsa') else set())
+    if cls is StrategistConfig:
+        known -= set(_COPIED)  # set on the tactician; the hierarchy copies them
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise AgentConfigError(f'{where}: unknown key {unknown[0]!r}; known: '
+                               f'{", ".join(sorted(known))}')
+    kwargs, sarsa = {}, {}
+    for key, value in values.items():
+        target = sarsa if key in sarsa_names else kwargs
+        default = getattr(defaults.sarsa if key in sarsa_names else defaults, key)
+        try:
+            target[key] = _coerce(default, value)
+        except ValueError as exc:
+            raise AgentConfigError(f'{where}.{key}: {exc}') from None
+    if sarsa:
+        kwargs['sarsa'] = dataclasses.replace(defaults.sarsa, **sarsa)
+    try:
+        return cls(**kwargs).validate()
+    except ValueError as exc:
+        raise AgentConfigError(f'{where}: {exc}') from None
+
+
+@dataclass(frozen=True)
+class AgentSettings:
+    """The learners' settings of a run (defaults where a file said nothing)."""
+
+    flat: FlatConfig = field(default_factory=FlatConfig)
+    hierarchy: HierarchyConfig = field(default_factory=HierarchyConfig)
+    #: The file's sections as given (for run.json and the node parameter files).
+    raw: Dict[str, dict] = field(default_factory=dict)
+    source: Optional[str] = None
+
+    def node_parameters(self, level: str) -> dict:
+        """Parameters of the node of ``level`` ('flat', 'tactician', 'strategist', 'root')
+        that this file sets; the strategist also gets the tactician's subgoal test."""
+        if level not in SECTIONS:
+            raise ValueError(f'level: must be one of {", ".join(SECTIONS)}, got {level!r}')
+        values = dict(self.raw.get(level, {}))
+        if level == 'strategist':
+            tactician = self.hierarchy.tactician
+            values.update(subgoal_range=float(tactician.range_thresholds[0]),
+                          stationary_speed=float(tactician.stationary_speed),
+                          stationary_along=bool(tactician.stationary_along))
+        return {key: list(value) if isinstance(value, tuple) else value
+                for key, value in values.items()}
+
+
+def from_dict(data, source: str = '<dict>') -> AgentSettings:
+    """Settings from a parsed mapping (see the module docstring)."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise AgentConfigError(f'{source}: must be a mapping of sections '
+                               f'({", ".join(SECTIONS)}), got {type(data).__name__}')
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise AgentConfigError(f'{source}: unknown section {unknown[0]!r}; one of '
+                               f'{", ".join(SECTIONS)}')
+    configs, raw = {}, {}
+    for name, cls in SECTIONS.items():
+        values = data.get(name) or {}
+        if not isinstance(values, dict):
+            raise AgentConfigError(f'{source}: {name}: must be a mapping of parameters, got '
+                                   f'{type(values).__name__}')
+        configs[name] = _section(cls, values, f'{source}: {name}')
+        raw[name] = dict(values)
+    try:
+        hierarchy = HierarchyConfig(configs['tactician'], configs['strategist'],
+                                    configs['root']).validate()
+    except ValueError as exc:
+        raise AgentConfigError(f'{source}: {exc}') from None
+    return AgentSettings(configs['flat'], hierarchy, raw, source)
+
+
+def load(path: Union[str, Path, None]) -> AgentSettings:
+    """Settings from a YAML file; None gives the defaults."""
+    if path is None:
+        return AgentSettings()
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise AgentConfigError(f'{path}: cannot read: {exc.strerror or exc}') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        at = f' (line {mark.line + 1})' if mark is not None else ''
+        raise AgentConfigError(f'{path}: not valid YAML{at}') from None
+    return from_dict(data, str(path))
+
+
+__all__ = ['AgentConfigError', 'AgentSettings', 'SECTIONS', 'from_dict', 'load']
