@@ -3,7 +3,9 @@ a user's mistake, no traceback, and no crash of a running node. One test per kin
 elsewhere (command-line flags: test_cli_errors.py; more parameter values per node: the
 packages' node tests; damaged bags at the library level: aj_bringup/test/test_bag.py).
 
-- every node executable refuses an out-of-range parameter (one value each, all eight);
+- every node executable refuses an out-of-range parameter (one value each, all eight), and a
+  wrong type, an unknown choice or a broken cross-field rule, in one line of one form:
+  `error: <node>: parameter '<name>': <reason>`;
 - every kind of malformed world file, through the env node (`-p world:=FILE`);
 - commands with an unknown direction, stale ticks and far-future ticks sent into a running
   lockstep graph: warned and counted by the env, which runs on; the run is unchanged (equal
@@ -13,6 +15,7 @@ packages' node tests; damaged bags at the library level: aj_bringup/test/test_ba
 """
 
 from pathlib import Path
+import re
 import subprocess
 
 import pytest
@@ -46,14 +49,20 @@ def one_error_line(out: subprocess.CompletedProcess) -> str:
 
 # -- parameters -------------------------------------------------------------------------------
 
+#: The one line every node prints for a refused parameter (aj_sim.node_main), the recorder
+#: aside (aj_bringup.recorder_node keeps its own form: `error: recorder: <rclpy's reason>`).
+PARAMETER_ERROR = re.compile(r"^error: (?P<node>[\w/]+): parameter '(?P<name>\w+)': "
+                             r'(?P<reason>.+)$')
+
+
 @pytest.mark.parametrize('package,name,param,reason', [
-    ('aj_sim', 'env', 'rtf:=0.0', 'must be in'),
-    ('aj_agent', 'tactician', 'epsilon:=1.5', 'out of range'),
-    ('aj_agent', 'strategist', 'gamma:=-0.1', 'out of range'),
-    ('aj_agent', 'root', 'alpha:=1.5', 'out of range'),
-    ('aj_agent', 'flat', 'gamma:=2.0', 'out of range'),
-    ('aj_agent', 'random', 'seed:=-3', 'out of range'),
-    ('aj_judge', 'judge', 'phi:=-0.5', 'out of range'),
+    ('aj_sim', 'env', 'rtf:=0.0', 'must be in [0.001, 10000], got 0.0'),
+    ('aj_agent', 'tactician', 'epsilon:=1.5', 'must be in [0, 1], got 1.5'),
+    ('aj_agent', 'strategist', 'gamma:=-0.1', 'must be in [0, 1], got -0.1'),
+    ('aj_agent', 'root', 'alpha:=1.5', 'must be in [0, 1], got 1.5'),
+    ('aj_agent', 'flat', 'gamma:=2.0', 'must be in [0, 1], got 2.0'),
+    ('aj_agent', 'random', 'seed:=-3', 'must be in [0, 2147483647], got -3'),
+    ('aj_judge', 'judge', 'phi:=-0.5', 'must be in [0, 1], got -0.5'),
     ('aj_bringup', 'recorder', 'queue_depth:=0', 'out of range'),
 ])
 def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, package, name,
@@ -63,7 +72,38 @@ def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, pack
     assert out.returncode == 2, out
     line = one_error_line(out)
     assert param.split(':=')[0] in line and reason in line, line
+    if name != 'recorder':
+        assert line == f"error: {name}: parameter '{param.split(':=')[0]}': {reason}", line
     assert not (tmp_path / 'bag').exists()  # the recorder refused before it opened a bag
+
+
+@pytest.mark.parametrize('package,name,param,reason', [
+    ('aj_sim', 'env', 'lockstep_timeout:=soon',
+     "expected a floating-point number (e.g. 1.0), got 'soon' (string)"),
+    ('aj_sim', 'env', 'mode:=fast', "must be one of lockstep, realtime, got 'fast'"),
+    ('aj_sim', 'env', 'mass:=0.0', 'must be in (0, 1000], got 0.0'),
+    ('aj_agent', 'tactician', 'step_cap:=1.5', "expected an integer, got '1.5' (double)"),
+    ('aj_agent', 'strategist', 'mode:=fast', "must be one of lockstep, realtime, got 'fast'"),
+    ('aj_agent', 'flat', 'judged:=maybe', "expected true or false, got 'maybe' (string)"),
+    ('aj_judge', 'judge', 'j0:=1', "expected a floating-point number (e.g. 1.0), got '1' "
+                                   '(integer)'),
+    ('aj_judge', 'judge', 'level:=pilot', "must be one of tactician, strategist, root, got "
+                                          "'pilot'"),
+    ('aj_judge', 'judge', 'phi:=1.0', 'forgiveness factor must satisfy 0 < phi < 1, got 1.0'),
+])
+def test_a_refused_parameter_is_one_line_of_one_form_naming_node_parameter_reason(
+        ros_domain, package, name, param, reason):
+    """Wrong types, unknown choices and cross-field rules: the same one-line form on every
+    node (the node's name as remapped), exit status 2, no traceback."""
+    node_name = f'my_{name}'
+    args = [exe(package, name), '--ros-args', '-r', f'__node:={node_name}', '-p', param]
+    out = subprocess.run(args, capture_output=True, text=True, timeout=30, env=child_env())
+    assert out.returncode == 2, out
+    line = one_error_line(out)
+    match = PARAMETER_ERROR.match(line)
+    assert match, line
+    assert match['node'] == node_name and match['name'] == param.split(':=')[0], line
+    assert match['reason'] == reason, line
 
 
 # -- world files ------------------------------------------------------------------------------
@@ -113,7 +153,8 @@ def test_malformed_world_is_refused_by_the_env_node(tmp_path, ros_domain, kind):
     out = run_node('aj_sim', 'env', f'world:={path}')
     assert out.returncode == 2, out
     line = one_error_line(out)
-    assert 'parameter world:' in line and str(path) in line and problem in line, line
+    assert line.startswith("error: env: parameter 'world': ") and str(path) in line and \
+        problem in line, line
 
 
 # -- commands into a running graph ------------------------------------------------------------

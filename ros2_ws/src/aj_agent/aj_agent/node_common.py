@@ -4,7 +4,8 @@ Every agent node is an :class:`AgentNode`: it declares its parameters here (one 
 descriptions, units and ranges, all read-only), builds its level's core from a validated config
 dataclass and wraps it in the level's driver (:mod:`aj_agent.sync`, pure logic), then only
 translates messages to driver calls and the driver's outputs back to messages. A bad parameter
-value ends the node at start-up with one ``error:`` line and exit code 2.
+value ends the node at start-up with one line ``error: <node>: parameter '<name>': <reason>``
+and exit code 2 (:mod:`aj_sim.node_main`, shared with the env and judge nodes).
 
 Topics (relative; the graph runner puts them in ``/aj`` and remaps ``<level>/proposed`` onto the
 consumer when the level has no judge):
@@ -32,18 +33,15 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import re
-import sys
 
-import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from aj_agent import convert
 from aj_agent.sarsa import SarsaConfig
-from aj_sim import qos
+from aj_sim import node_main, qos
+from aj_sim.node_main import from_value_error, ParameterError, refused
 
 MODES = ('lockstep', 'realtime')
 MAX_SEED = 2 ** 31 - 1
@@ -56,8 +54,8 @@ LOCKSTEP_SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              durability=DurabilityPolicy.VOLATILE)
 
 
-class ConfigError(ValueError):
-    """A bad parameter value: main() prints it in one line and exits with code 2."""
+#: A bad parameter value: run() prints it in one line (aj_sim.node_main) and exits with code 2.
+ConfigError = ParameterError
 
 
 # -- parameter table ---------------------------------------------------------------------------
@@ -102,21 +100,9 @@ def _descriptor(name, default, description) -> ParameterDescriptor:
 
 
 def declare(node: Node, name: str, default, description: str):
-    """Declare one read-only parameter; ConfigError (one line) on a wrong type or range."""
-    param_default = list(default) if isinstance(default, tuple) else default
-    try:
-        value = node.declare_parameter(name, param_default,
-                                       _descriptor(name, default, description)).value
-    except InvalidParameterTypeException:
-        kind = {float: 'a floating-point number (e.g. 1.0)', int: 'an integer',
-                bool: 'true or false', str: 'a string', tuple: 'a list of numbers',
-                list: 'a list of numbers'}[type(default)]
-        raise ConfigError(f'parameter {name}: expected {kind}') from None
-    except ParameterException as exc:
-        raise ConfigError(f'parameter {name}: {" ".join(str(exc).split())}') from None
-    if isinstance(default, tuple):
-        value = tuple(float(v) for v in value)
-    return value
+    """Declare one read-only parameter; ParameterError (one line) on a wrong type or range."""
+    return node_main.declare(node, name, default,
+                             parameter_descriptor=_descriptor(name, default, description))
 
 
 def declare_config(node: Node, cls, defaults=None):
@@ -136,7 +122,7 @@ def declare_config(node: Node, cls, defaults=None):
     try:
         return cls(**values).validate()
     except ValueError as exc:
-        raise ConfigError(f'parameter {" ".join(str(exc).split())}') from None
+        raise from_value_error(exc) from None
 
 
 # -- the node ------------------------------------------------------------------------------------
@@ -165,14 +151,13 @@ class AgentNode(Node):
                                 'of the tick is held; realtime: decide on a sim-time timer '
                                 'with the newest inputs [-]')
             if self.mode not in MODES:
-                raise ConfigError(f'parameter mode: must be one of {", ".join(MODES)}, '
-                                  f'got {self.mode!r}')
+                raise ParameterError('mode', f'must be one of {", ".join(MODES)}, '
+                                     f'got {self.mode!r}')
             self.command_interval = declare(self, 'command_interval', 1.0,
                                             'realtime mode: decision period in sim time [s]')
             self.driver = self.configure()
-        except ConfigError:
-            self.destroy_node()
-            raise
+        except ParameterError as exc:
+            raise refused(self, exc) from None
         from aj_msgs.msg import JudgeVerdict, OptionChoice, PrimitiveCommand, StepEvent
         from geometry_msgs.msg import TwistStamped, Vector3Stamped
         from sensor_msgs.msg import LaserScan
@@ -267,23 +252,7 @@ class AgentNode(Node):
 
 
 def run(node_class, args=None) -> None:
-    """The Jazzy entry point (STYLE.md): init, spin, clean shutdown; exit 2 on a bad parameter."""
-    rclpy.init(args=args)
-    try:
-        node = node_class()
-    except ConfigError as exc:
-        sys.stderr.write('error: ' + ' '.join(str(exc).split()) + '\n')
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)  # SingleThreadedExecutor: the EventsExecutor of this rclpy does not
-    except (KeyboardInterrupt, ExternalShutdownException):  # fire timers in spin()
-        pass
-    except RuntimeError:
-        # A signal shut the context down while the executor was taking a message (this rclpy
-        # then fails inside take_message): a shutdown like the others, not a crash.
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    """The Jazzy entry point (STYLE.md), shared with every node: aj_sim.node_main.run (exit 2
+    with one line on a bad parameter)."""
+    node_main.run(node_class, args)  # rclpy.spin: SingleThreadedExecutor (the EventsExecutor
+    # of this rclpy does not fire timers in spin())

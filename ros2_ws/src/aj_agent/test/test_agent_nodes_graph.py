@@ -8,7 +8,8 @@ checks that commands flow and every episode finishes, and that the episodes (ste
 collisions) are the ones the in-process batch runner gives for the same seed: the nodes drive
 the same cores in the same order.
 
-Needs a built workspace (``make build``) and rclpy; skipped otherwise.
+Needs a built, activated workspace (``make build``; ``. ros2_ws/activate.sh``); without it
+every test fails and says what is missing.
 """
 
 import importlib.util
@@ -30,12 +31,22 @@ MAX_STEPS = 150
 TIMEOUT = 90.0
 EPISODE_LINE = re.compile(r'episode (\d+): (\d+) steps, return (-?[\d.e+-]+), collisions (\d+)')
 
-pytestmark = pytest.mark.skipif(
-    not (INSTALL / 'aj_agent' / 'lib' / 'aj_agent' / 'tactician').exists()
-    or not (INSTALL / 'aj_sim' / 'lib' / 'aj_sim' / 'env').exists()
-    or importlib.util.find_spec('rclpy') is None
-    or str(INSTALL) not in os.environ.get('AMENT_PREFIX_PATH', ''),
-    reason='needs the built, activated workspace (make build; . ros2_ws/activate.sh)')
+EXECUTABLES = [INSTALL / 'aj_agent' / 'lib' / 'aj_agent' / name
+               for name in ('random', 'flat', 'tactician', 'strategist', 'root')] + [
+    INSTALL / 'aj_sim' / 'lib' / 'aj_sim' / 'env',
+    INSTALL / 'aj_judge' / 'lib' / 'aj_judge' / 'judge']
+
+
+@pytest.fixture(autouse=True)
+def built():
+    """A missing executable (or a workspace not activated) is a failure, not a skip."""
+    missing = [str(path) for path in EXECUTABLES if not os.access(path, os.X_OK)]
+    if missing:
+        pytest.fail(f'not built: {", ".join(missing)}: run `make build`', pytrace=False)
+    if importlib.util.find_spec('rclpy') is None or \
+            str(INSTALL) not in os.environ.get('AMENT_PREFIX_PATH', ''):
+        pytest.fail('the workspace is not activated (rclpy, AMENT_PREFIX_PATH): run '
+                    '`. ros2_ws/activate.sh`', pytrace=False)
 
 CONSUMER = {'tactician': 'cmd', 'strategist': 'strategy', 'root': 'root_option'}
 CASES = {
@@ -168,12 +179,13 @@ def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case):
 
 
 @pytest.mark.parametrize('node, args, message', [
-    ('flat', ['-p', 'alpha:=2.0'], 'parameter alpha'),
-    ('flat', ['-p', 'alpha:=0.0'], 'alpha: learning rate must satisfy 0 < alpha <= 1'),
+    ('flat', ['-p', 'alpha:=2.0'], "parameter 'alpha': must be in [0, 1], got 2.0"),
+    ('flat', ['-p', 'alpha:=0.0'],
+     "parameter 'alpha': learning rate must satisfy 0 < alpha <= 1"),
     ('tactician', ['-p', 'range_thresholds:=[2.0, 0.5]'], 'must increase strictly'),
-    ('tactician', ['-p', 'step_cap:=1.5'], 'parameter step_cap: expected an integer'),
-    ('root', ['-p', 'mode:=fast'], 'parameter mode: must be one of lockstep, realtime'),
-    ('strategist', ['-p', 'seed:=-1'], 'parameter seed'),
+    ('tactician', ['-p', 'step_cap:=1.5'], "parameter 'step_cap': expected an integer"),
+    ('root', ['-p', 'mode:=fast'], "parameter 'mode': must be one of lockstep, realtime"),
+    ('strategist', ['-p', 'seed:=-1'], "parameter 'seed': must be in [0, 2147483647]"),
 ])
 def test_bad_parameter_is_one_error_line_and_exit_2(node, args, message):
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
@@ -184,4 +196,5 @@ def test_bad_parameter_is_one_error_line_and_exit_2(node, args, message):
     assert result.returncode == 2
     errors = [line for line in (result.stdout + result.stderr).splitlines()
               if line.startswith('error:')]
-    assert len(errors) == 1 and message in errors[0], result.stderr
+    assert len(errors) == 1 and errors[0].startswith(f'error: {node}: parameter ') and \
+        message in errors[0], result.stderr

@@ -31,13 +31,9 @@ run time, also through the std_srvs/SetBool service ``~/set_enabled``).
 
 from __future__ import annotations
 
-import sys
 import time
 from collections import deque
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -49,7 +45,8 @@ from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
 from aj_judge.level import BACKUPS, LEVEL_DEFAULTS, LEVELS, UNSAFE_EVENTS, LevelJudge
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
-from aj_sim import qos
+from aj_sim import node_main, qos
+from aj_sim.node_main import from_value_error, ParameterError, refused
 
 #: Proposals, outputs, verdicts and steps: the graph's decision profile (aj_sim.qos: reliable,
 #: transient local, keep last 100), so a late match loses nothing and lockstep never drops.
@@ -60,8 +57,8 @@ MAX_PENDING = 1000
 MAX_SEED = 2 ** 31 - 1
 
 
-class ConfigError(ValueError):
-    """A bad parameter value; main() reports it in one line and exits with code 2."""
+#: A bad parameter value; main() prints it in one line (aj_sim.node_main) and exits with code 2.
+ConfigError = ParameterError
 
 
 def _float_range(low: float, high: float) -> list:
@@ -82,9 +79,8 @@ class JudgeNode(Node):
         super().__init__('judge', **kwargs)
         try:
             self._level_judge = self._configure()
-        except (ParameterException, ValueError, TypeError) as exc:
-            self.destroy_node()
-            raise ConfigError(str(exc)) from exc
+        except (ValueError, TypeError) as exc:   # validate() and LevelJudge: 'name: reason'
+            raise refused(self, from_value_error(exc)) from None
         self._level = self._level_judge.level
         self._msg_type = convert.message_type(self._level)
         self._pending = deque()   # (message, proposal or None) in arrival order
@@ -111,15 +107,17 @@ class JudgeNode(Node):
             + f' seed={self._seed} enabled={self._level_judge.enabled}')
 
     # -- parameters ---------------------------------------------------------------------------
-    def _declare(self, name, default, description, read_only=True, **ranges):
+    def _declare(self, name, default, description, read_only=True, choices=None, **ranges):
+        """One parameter (ParameterError in one line on a wrong type, range or choice)."""
+        if choices is not None:
+            ranges['additional_constraints'] = 'one of ' + ', '.join(choices)
         descriptor = ParameterDescriptor(description=description, read_only=read_only, **ranges)
-        return self.declare_parameter(name, default, descriptor).value
+        return node_main.declare(self, name, default, limits=choices,
+                                 parameter_descriptor=descriptor)
 
     def _configure(self) -> LevelJudge:
         level = self._declare('level', 'tactician', 'hierarchy level the judge sits at',
-                              additional_constraints='one of ' + ', '.join(LEVELS))
-        if level not in LEVELS:
-            raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
+                              choices=LEVELS)
         row = self._declare('preset', DEFAULT_ROW,
                             'Table 3 row giving the defaults of j0, phi, rho, lower_bound',
                             integer_range=_int_range(ROWS[0], ROWS[-1]))
@@ -143,7 +141,7 @@ class JudgeNode(Node):
             'unsafe_after_backup': self._declare(
                 'unsafe_after_backup', base.unsafe_after_backup,
                 'unsafe transition after the backup action was executed: punish (paper) or hold',
-                additional_constraints='one of ' + ', '.join(UNSAFE_AFTER_BACKUP)),
+                choices=UNSAFE_AFTER_BACKUP),
         }
         config = JudgeConfig(**values).validate()
         self._seed = self._declare('seed', 0, 'run seed; the generator is '
@@ -152,9 +150,9 @@ class JudgeNode(Node):
         defaults = LEVEL_DEFAULTS[level]
         unsafe = self._declare('unsafe', defaults['unsafe'],
                                'step event flag that makes a transition unsafe',
-                               additional_constraints='one of ' + ', '.join(UNSAFE_EVENTS))
+                               choices=UNSAFE_EVENTS)
         backup = self._declare('backup', defaults['backup'], 'how the backup action is chosen',
-                               additional_constraints='one of ' + ', '.join(BACKUPS))
+                               choices=BACKUPS)
         default_action = defaults['backup_action']
         backup_action = self._declare(
             'backup_action', -1 if default_action is None else default_action,
@@ -257,20 +255,7 @@ class JudgeNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = JudgeNode()
-    except ConfigError as exc:
-        sys.stderr.write('error: ' + ' '.join(str(exc).split()) + '\n')
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    node_main.run(JudgeNode, args, name='judge')
 
 
 if __name__ == '__main__':

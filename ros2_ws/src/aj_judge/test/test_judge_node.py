@@ -41,10 +41,15 @@ QOS = DECISION_QOS  # the graph's decision profile (aj_sim.qos)
 DISCOVERY_TIMEOUT = 30.0
 REPLY_TIMEOUT = 10.0
 
-pytestmark = [
-    pytest.mark.graph,
-    pytest.mark.skipif(not EXE.is_file(), reason=f'{EXE} not built (make build)'),
-]
+pytestmark = pytest.mark.graph
+
+
+@pytest.fixture(autouse=True)
+def built():
+    """A missing executable is a failure, not a skip: these tests are the judge node's."""
+    if not os.access(EXE, os.X_OK):
+        pytest.fail(f'{EXE} is not built: run `make build` (and `. ros2_ws/activate.sh`)',
+                    pytrace=False)
 
 
 @pytest.fixture
@@ -310,19 +315,22 @@ def test_root_judge_accumulates_depletion_over_an_option(start):
     assert 'rejected proposal' in judge.output()
 
 
-@pytest.mark.parametrize('params', [
-    {'preset': 9}, {'level': 'pilot'}, {'phi': 1.0}, {'rho': 0.5}, {'j0': 1},
-    {'level': 'strategist'}, {'unsafe': 'goal'}, {'level': 'root', 'backup_action': 3},
+@pytest.mark.parametrize('params,name', [
+    ({'preset': 9}, 'preset'), ({'level': 'pilot'}, 'level'), ({'phi': 1.0}, 'phi'),
+    ({'rho': 0.5}, 'rho'), ({'j0': 1}, 'j0'),
+    ({'level': 'strategist'}, 'backup_action'),   # no default backup at that level
+    ({'unsafe': 'goal'}, 'unsafe'), ({'level': 'root', 'backup_action': 3}, 'backup_action'),
 ])
-def test_bad_parameters_exit_2_with_one_line(tmp_path, domain, params):
+def test_bad_parameters_exit_2_with_one_line(tmp_path, domain, params, name):
     args = [str(EXE), '--ros-args']
-    for name, value in params.items():
-        args += ['-p', f'{name}:={value}']
+    for key, value in params.items():
+        args += ['-p', f'{key}:={value}']
     out = subprocess.run(args, capture_output=True, text=True, timeout=30)
     assert out.returncode == 2, out
-    lines = [line for line in out.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
-    assert any(name in lines[0] for name in params), lines[0]
+    lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"error: judge: parameter '{name}': "), \
+        out.stderr
+    assert 'Traceback' not in out.stderr
 
 
 def test_a_restarted_judge_skips_the_history_of_a_run_in_progress(tmp_path, domain):

@@ -28,17 +28,12 @@ value stops the node at start-up with one `error:` line and exit code 2.
 
 from dataclasses import dataclass, fields
 import os
-import re
-import sys
 import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                               ParameterException)
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from aj_msgs.msg import EpisodeSummary, PrimitiveCommand, StepEvent
 from geometry_msgs.msg import TwistStamped, Vector3Stamped
@@ -47,10 +42,11 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, LaserScan
 from visualization_msgs.msg import MarkerArray
 
-from aj_sim import convert, qos
+from aj_sim import convert, node_main, qos
 from aj_sim.config import FIELD_RANGES, SimConfig, field_docs
 from aj_sim.directions import DIRECTIONS, name as direction_name
 from aj_sim.env import EpisodeTally, UavEnv
+from aj_sim.node_main import from_value_error, ParameterError, refused
 from aj_sim.world import load_world
 
 MODES = ('lockstep', 'realtime')
@@ -61,8 +57,8 @@ MAX_FUTURE = 1000
 MAX_CATCH_UP = 1.0
 
 
-class ConfigError(ValueError):
-    """A bad parameter value: main() logs it in one line and exits with code 2."""
+#: A bad parameter value: main() prints it in one line and exits with code 2.
+ConfigError = ParameterError
 
 
 @dataclass(frozen=True)
@@ -100,46 +96,13 @@ NODE_PARAMETERS = {
 }
 
 
-def _descriptor(description, kind, limits) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=description, read_only=True)
-    if kind is float and limits is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(limits[0]),
-                                                     to_value=float(limits[1]), step=0.0)]
-    elif kind is int and limits is not None:
-        d.integer_range = [IntegerRange(from_value=int(limits[0]), to_value=int(limits[1]),
-                                        step=1)]
-    elif kind is str and limits is not None:
-        d.additional_constraints = 'one of ' + ', '.join(limits)
-    return d
-
-
 def _declare(node, name, default, description, limits):
-    kind = type(default)
-    try:
-        value = node.declare_parameter(name, default,
-                                       _descriptor(description, kind, limits)).value
-    except InvalidParameterTypeException:
-        expected = {float: 'a floating-point number (e.g. 1.0)', int: 'an integer',
-                    bool: 'true or false', str: 'a string'}[kind]
-        raise ConfigError(f'parameter {name}: expected {expected}') from None
-    except InvalidParameterValueException as exc:
-        got = re.search(r'value: (.*?):', str(exc))
-        got = f', got {got.group(1)}' if got else ''
-        if kind in (int, float) and limits is not None:
-            raise ConfigError(f'parameter {name}: must be in [{limits[0]:g}, {limits[1]:g}]'
-                              f'{got}') from None
-        raise ConfigError(f'parameter {name}: invalid value{got}') from None
-    except ParameterException as exc:
-        raise ConfigError(f'parameter {name}: {" ".join(str(exc).split())}') from None
-    if kind is str and isinstance(limits, tuple) and value not in limits:
-        raise ConfigError(f'parameter {name}: must be one of {", ".join(limits)}, '
-                          f'got {value!r}')
-    return value
+    return node_main.declare(node, name, default, description, limits)
 
 
 def declare_parameters(node) -> tuple:
     """Declare every parameter of the env node (the only place); return (NodeSettings,
-    SimConfig, World). Raises ConfigError with a one-line message."""
+    SimConfig, World). Raises ParameterError (aj_sim.node_main) naming the parameter."""
     defaults = NodeSettings()
     settings = {f.name: _declare(node, f.name, getattr(defaults, f.name),
                                  *NODE_PARAMETERS[f.name])
@@ -155,20 +118,19 @@ def declare_parameters(node) -> tuple:
     try:
         config = SimConfig(**values)
     except ValueError as exc:
-        name = str(exc).split(':', 1)[0].replace('SimConfig.', '')
-        raise ConfigError(f'parameter {name}: {str(exc).split(": ", 1)[1]}') from None
+        raise from_value_error(exc) from None
     settings = NodeSettings(**settings)
     ratio = config.physics_rate / settings.sensor_rate
     k = round(ratio)
     if abs(ratio - k) > 1e-9 * ratio or k < 1 or config.substeps_per_interval % k:
-        raise ConfigError(f'parameter sensor_rate: physics_rate ({config.physics_rate:g} Hz) '
-                          f'must be a whole multiple of sensor_rate ({settings.sensor_rate:g} '
-                          f'Hz) and the {config.substeps_per_interval} substeps of an interval '
-                          f'a whole number of sensor periods')
+        raise ParameterError('sensor_rate', f'physics_rate ({config.physics_rate:g} Hz) must '
+                             f'be a whole multiple of sensor_rate ({settings.sensor_rate:g} Hz) '
+                             f'and the {config.substeps_per_interval} substeps of an interval '
+                             f'a whole number of sensor periods')
     try:
         world = load_world(settings.world, body_radius=config.body_radius)
     except ValueError as exc:
-        raise ConfigError(f'parameter world: {exc}') from None
+        raise ParameterError('world', str(exc)) from None
     return settings, config, world
 
 
@@ -180,12 +142,8 @@ class EnvNode(Node):
         try:
             self.settings, self.config, self.world = declare_parameters(self)
             self.env = UavEnv(self.world, self.config)
-        except ConfigError:
-            self.destroy_node()
-            raise
         except ValueError as exc:
-            self.destroy_node()
-            raise ConfigError(' '.join(str(exc).split())) from None
+            raise refused(self, from_value_error(exc)) from None
         s = self.settings
         self._lockstep = s.mode == 'lockstep'
         self._chunk = round(self.config.physics_rate / s.sensor_rate)   # substeps per publish
@@ -420,13 +378,7 @@ def make_executor():
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = EnvNode()
-    except ConfigError as exc:
-        rclpy.logging.get_logger('env').error('error: ' + ' '.join(str(exc).split()))
-        rclpy.try_shutdown()
-        sys.exit(2)
+    node = node_main.start(EnvNode, args, name='env')
     executor = make_executor()
     executor.add_node(node)
     try:

@@ -1,7 +1,8 @@
 """Graph test of the env node: the real executable in its own process, driven from this one.
 
 Loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) on a DDS domain of this test run's own.
-Needs the built workspace (`make build`, then `. ros2_ws/activate.sh`); skipped otherwise.
+Needs the built workspace (`make build`, then `. ros2_ws/activate.sh`); without the executable
+every test fails and says so.
 """
 
 import math
@@ -30,8 +31,15 @@ from aj_sim.world import load_world  # noqa: E402
 REPO = Path(__file__).resolve().parents[4]
 EXE = REPO / 'ros2_ws' / 'install' / 'aj_sim' / 'lib' / 'aj_sim' / 'env'
 DOMAIN = 1 + os.getpid() % 100
-pytestmark = [pytest.mark.graph,
-              pytest.mark.skipif(not EXE.exists(), reason=f'{EXE} not built (make build)')]
+pytestmark = pytest.mark.graph
+
+
+@pytest.fixture(autouse=True)
+def built():
+    """A missing executable is a failure, not a skip: these tests are the env node's."""
+    if not os.access(EXE, os.X_OK):
+        pytest.fail(f'{EXE} is not built: run `make build` (and `. ros2_ws/activate.sh`)',
+                    pytrace=False)
 
 DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
@@ -311,9 +319,10 @@ def test_realtime_runs_without_waiting(tmp_path, driver):
     assert 1 in [m.command for m in driver.got['step']]
 
 
-@pytest.mark.parametrize('param,problem', [('restitution:=2.0', 'restitution: must be in'),
-                                           ('mode:=fast', 'mode: must be one of'),
-                                           ('world:=/nonexistent.yaml', 'world:')])
+@pytest.mark.parametrize('param,problem', [
+    ('restitution:=2.0', "parameter 'restitution': must be in [0, 1], got 2.0"),
+    ('mode:=fast', "parameter 'mode': must be one of lockstep, realtime, got 'fast'"),
+    ('world:=/nonexistent.yaml', "parameter 'world': /nonexistent.yaml: ")])
 def test_bad_parameter_exits_2_with_one_line(param, problem):
     out = subprocess.run([str(EXE), '--ros-args', '-p', param], env=child_env(),
                          capture_output=True, text=True, timeout=30)
@@ -321,5 +330,5 @@ def test_bad_parameter_exits_2_with_one_line(param, problem):
     # Fast DDS may print transport diagnostics of its own (RTPS_...); ours is one line.
     lines = [line for line in (out.stdout + out.stderr).splitlines()
              if line.strip() and 'RTPS_' not in line]
-    assert len(lines) == 1 and 'error: parameter ' in lines[0] and problem in lines[0], lines
+    assert len(lines) == 1 and lines[0].startswith(f'error: env: {problem}'), lines
     assert 'Traceback' not in out.stderr
