@@ -11,7 +11,7 @@ packages' node tests; damaged bags at the library level: aj_bringup/test/test_ba
   lockstep graph: warned and counted by the env, which runs on; the run is unchanged (equal
   to its in-process twin);
 - a truncated, a corrupted, a garbage and an incomplete bag given to `aj report` and
-  `aj replay`.
+  `aj replay` (which checks the whole bag first and publishes nothing).
 """
 
 from pathlib import Path
@@ -278,3 +278,5 @@ def test_damaged_bag_is_one_error_line_and_status_2(tmp_path, ros_domain, comman
     assert not others, others
     if command == 'report':
         assert not (tmp_path / 'report' / 'episodes.csv').exists()
+    else:   # refused before anything was published (replay logs this before the first one)
+        assert 'replaying' not in out.stdout + out.stderr, out.stdout + out.stderr

@@ -537,6 +537,16 @@ def read_bag(path: str | os.PathLike, topics: Iterable[str] | None = None,
         reader.close()
 
 
+def verify_bag(path: str | os.PathLike) -> int:
+    """Read every message of a bag once, undecoded (every chunk's checksum and records), and
+    return how many there are; BagError naming the file and the first damage otherwise.
+
+    `aj replay` calls it before it publishes anything: a damaged bag is refused whole rather
+    than half replayed (`aj bag reindex` keeps its intact chunks as a bag of their own).
+    """
+    return sum(1 for _ in read_bag(path, decode=False))
+
+
 def bag_messages_of_type(path: str | os.PathLike, msgtype: str) -> list[BagMessage]:
     """Every message of one type (on any topic), in record order."""
     info = bag_info(path)

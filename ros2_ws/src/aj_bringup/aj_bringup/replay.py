@@ -11,6 +11,13 @@ time of each was its value). `clock=False` (`--no-clock`): no /clock at all.
 Pacing: `rate` x recorded sim time; `rate` 0 (or inf) sends as fast as possible. With `loop` the
 bag starts over (the clock jumps back to the bag's start).
 
+Damaged bags: before anything is published the whole bag is read once (every chunk's checksum
+and records, `aj_bringup.bag.verify_bag`); a bag that fails is refused with one error line
+naming the file and the damage, and nothing is sent. A half-replayed run would reach its
+consumers as if it were the whole run, ending wherever the damage happens to be; a researcher
+who wants the intact part says so with `aj bag reindex BAG` (it keeps every complete chunk)
+and replays that. The check costs one extra read of the bag (no decoding).
+
 Before the first message replay waits up to `wait` s (wall) until every topic has a subscriber
 (discovery between fresh processes can take seconds); after the last it keeps its publishers
 alive until every reliable message is acknowledged by every subscriber (at most
@@ -39,7 +46,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from aj_bringup import qos as aj_qos
-from aj_bringup.bag import BagError, bag_info, read_bag
+from aj_bringup.bag import BagError, bag_info, read_bag, verify_bag
 
 CLOCK_TOPIC = '/clock'
 DEFAULT_NAMESPACE = '/aj'
@@ -93,6 +100,7 @@ def replay(bag, rate: float = 1.0, namespace: str | None = None, loop: bool = Fa
     if not ack_timeout >= 0.0:
         raise ValueError(f'ack_timeout: must be >= 0 s, got {ack_timeout}')
     info = bag_info(bag)
+    verify_bag(bag)   # a damaged bag is refused before anything is published
     stop = stop or threading.Event()
     recorded_ns = info.custom_data.get('namespace', DEFAULT_NAMESPACE)
     node = rclpy.create_node('replay', context=context)
