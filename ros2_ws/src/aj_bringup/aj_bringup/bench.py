@@ -69,7 +69,7 @@ def bench_graph(repeats: int, preset: str = 'shrl', episodes: int = 3) -> None:
     import json
     from aj_bringup.batch import timed_batch
     from aj_bringup.graph import run_graph
-    graph_rates, batch_rates, ratios = [], [], []
+    graph_rates, batch_rates, ratios, cpus = [], [], [], []
     for k in range(repeats):
         spec = RunSpec(preset=preset, episodes=episodes, seed=1 + k, max_steps=1500)
         _, steps, batch_seconds = timed_batch(spec)
@@ -77,7 +77,9 @@ def bench_graph(repeats: int, preset: str = 'shrl', episodes: int = 3) -> None:
             out = os.path.join(tmp, 'run')
             status = run_graph(spec, out=out, record=True, report=False, stream=io.StringIO())
             with open(os.path.join(out, 'run.json')) as f:
-                graph_rate = json.load(f)['ticks_per_second']
+                meta = json.load(f)
+            graph_rate = meta['ticks_per_second']
+            cpus.append(meta.get('cpu_ms_per_tick') or {})
         if status != 0:
             raise RuntimeError(f'graph run {k + 1} failed with status {status}')
         graph_rates.append(graph_rate)
@@ -88,6 +90,23 @@ def bench_graph(repeats: int, preset: str = 'shrl', episodes: int = 3) -> None:
     print(f'batch   {preset} in-process ticks/s, same runs: {_summary(batch_rates)}', flush=True)
     print(f'ratio   graph / in-process: min {min(ratios):.4f}  median '
           f'{statistics.median(ratios):.4f}  (target: graph >= 200 ticks/s)', flush=True)
+    _print_cpu(cpus, graph_rates)
+
+
+def _print_cpu(cpus: list, rates: list) -> None:
+    """Where the graph's time goes: CPU time per tick of each process (median over the runs),
+    their sum, the rate the machine's cores would allow if that CPU time were the only limit,
+    and the wall time per tick."""
+    names = [name for name in cpus[0] if all(name in c for c in cpus)] if cpus else []
+    if not names:
+        return
+    per_node = {name: statistics.median(c[name] for c in cpus) for name in names}
+    total = statistics.median(sum(c[name] for name in names) for c in cpus)
+    cores = os.cpu_count() or 1
+    print('cpu     ms per tick (median): ' + ', '.join(
+        f'{name} {ms:.2f}' for name, ms in sorted(per_node.items(), key=lambda kv: -kv[1]))
+        + f'; total {total:.2f} ms = at most {cores * 1e3 / total:,.0f} ticks/s on {cores} '
+        f'cores; wall {1e3 / statistics.median(rates):.2f} ms per tick', flush=True)
 
 
 def run_bench(what: str = 'all', repeats: int = 5) -> int:

@@ -21,7 +21,7 @@ import yaml
 
 from aj_bringup.metrics import RunMetrics
 from aj_bringup.presets import LEVELS, RunSpec
-from aj_bringup.procs import NodeGroup, NodeSpec
+from aj_bringup.procs import NodeGroup, NodeSpec, cpu_seconds
 
 NAMESPACE = '/aj'
 #: Consumer of each level's output when the level has no judge.
@@ -107,7 +107,12 @@ def lockstep_timeout() -> float:
 def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> dict:
     """The parameter file of a run: one section per node (ros__parameters)."""
     judged = spec.judged_levels
-    common = {'use_sim_time': True, 'seed': spec.seed}
+    # Realtime: every node runs on the env's /clock. Lockstep: no node but the env reads a
+    # clock (decisions go by the tick and stamp in each message, the recorder's record time by
+    # its own /clock subscription), so they leave /clock alone: a use_sim_time node takes
+    # every /clock message in Python, one more callback per tick in each of them.
+    sim_time = spec.mode != 'lockstep'
+    common = {'use_sim_time': sim_time, 'seed': spec.seed}
     agent_common = dict(common, mode=spec.mode)
     env = {'use_sim_time': False, 'seed': spec.seed, 'world': spec.world_path,
            'episodes': spec.episodes, 'mode': spec.mode, 'rtf': float(spec.rtf),
@@ -131,7 +136,7 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
     for level in judged:  # the judge node takes j0, phi, rho, lower bound from the row
         params[f'judge_{level}'] = dict(common, level=level, preset=spec.judge_row)
     if bag_dir is not None:
-        params['recorder'] = {'use_sim_time': True, 'output': os.path.abspath(bag_dir),
+        params['recorder'] = {'use_sim_time': sim_time, 'output': os.path.abspath(bag_dir),
                               'preset': spec.preset}
     return {f'{NAMESPACE}/{name}': {'ros__parameters': values}
             for name, values in params.items()}
@@ -175,6 +180,10 @@ class Runner:
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
         self.last_step_at = None
+        # CPU time of every process at the first step event and at the newest episode end:
+        # (ticks, wall s, {name: (pid, cpu s)}); the runner itself is named 'runner'.
+        self._cpu_first = None
+        self._cpu_last = None
 
     def subscribe_steps(self, timeout: float = 30.0) -> None:
         """Subscribe `step` once every judge's verdict publisher has been discovered.
@@ -201,13 +210,34 @@ class Runner:
             return 0.0
         return (self.ticks - 1) / max(self.last_step_at - self.first_step_at, 1e-9)
 
+    def _cpu_snapshot(self) -> tuple:
+        cpu = {node.spec.name: (node.pid, node.cpu_seconds()) for node in self.group.nodes}
+        cpu['runner'] = (os.getpid(), cpu_seconds(os.getpid()))
+        return self.ticks, time.monotonic(), cpu
+
+    def cpu_per_tick(self) -> dict:
+        """CPU time per tick of each process in the steady state [ms] (from the first step
+        event to the newest episode end; a node restarted in between is left out)."""
+        if self._cpu_first is None or self._cpu_last is None:
+            return {}
+        ticks = self._cpu_last[0] - self._cpu_first[0]
+        if ticks < 1:
+            return {}
+        first, last = self._cpu_first[2], self._cpu_last[2]
+        return {name: round((last[name][1] - first[name][1]) / ticks * 1e3, 3)
+                for name in first
+                if name in last and first[name][0] == last[name][0]
+                and None not in (first[name][1], last[name][1])}
+
     def _on_step(self, msg) -> None:
         self.ticks += 1
         self.last_step_at = time.monotonic()
         if self.first_step_at is None:
             self.first_step_at = self.last_step_at
+            self._cpu_first = self._cpu_snapshot()
         self.metrics.on_step(msg)
         if msg.done:
+            self._cpu_last = self._cpu_snapshot()
             row = self.metrics.episodes[msg.episode]
             rate = self.ticks_per_second()
             self.out.write(f'episode {row.episode + 1}/{self.spec.episodes}: steps {row.steps}, '
@@ -310,7 +340,8 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
         codes = group.stop(last=('recorder',))
         runner.close()
     meta = dict(spec.meta(), runner='graph', bag=bag_dir, exit_codes=codes,
-                step_events=runner.ticks, ticks_per_second=round(runner.ticks_per_second(), 1))
+                step_events=runner.ticks, ticks_per_second=round(runner.ticks_per_second(), 1),
+                cpu_ms_per_tick=runner.cpu_per_tick())
     if status:
         meta['fault'] = fault
         stream.write(f'runner: {runner.received()} before the run ended; episodes.csv has the '

@@ -106,6 +106,21 @@ def _param_text(value) -> str:
     return str(value)
 
 
+def cpu_seconds(pid: Optional[int]) -> Optional[float]:
+    """CPU time (user + system) of process `pid` [s] from /proc/<pid>/stat; None if unknown."""
+    if pid is None:
+        return None
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            fields = f.read().rsplit(')', 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+_CLOCK_TICKS = os.sysconf('SC_CLK_TCK') if hasattr(os, 'sysconf') else 100
+
+
 class NodeProcess:
     """A running node: its process, its log, its exit code."""
 
@@ -137,6 +152,11 @@ class NodeProcess:
                 self.process.send_signal(signum)
             except ProcessLookupError:
                 pass
+
+    def cpu_seconds(self) -> Optional[float]:
+        """CPU time (user + system) the running process has used [s]; None when it is not
+        running or the system has no /proc."""
+        return cpu_seconds(self.pid) if self.poll() is None else None
 
     def tail(self, lines: int = 10) -> list:
         """Last lines of the node's log."""
