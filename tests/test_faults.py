@@ -243,9 +243,11 @@ def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, name):
         run.wait_for(rf'^episode 1/{EPISODES}:', 120)
         run.kill(name)
         run.wait_for(rf"^warning: node '{name}' exited with code -9", 30)
-        # give the new node time to start and match, then count the held ticks
+        # the new node starts, matches, skips the history and resumes (one line); then the
+        # env must not hold another command
         assert wait_until(lambda: run.log(name).count(f'{name}: seed') >= 2, 30)
-        time.sleep(3.0)
+        assert wait_until(lambda: 'resumed at episode' in run.log(name), 30), run.log(name)
+        time.sleep(1.0)
         held = len(re.findall('holding the last command', run.log('env')))
         episodes_then = len(re.findall(r'^episode \d+/', run.output, re.M))
         time.sleep(2.0)
