@@ -171,7 +171,8 @@ class FlatConfig:
     """Flat SARSA agent (Section V.B)."""
 
     #: SARSA hyper-parameters (Table 1: epsilon 0.05).
-    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.95))
+    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.95,
+                                                                   q_init=-20.0))
     #: Range bin edges Critical|Close|Far [m].
     range_thresholds: Tuple[float, ...] = (1.0, 2.5)
     #: Velocity magnitude edges still|slow|fast per axis [m/s].
@@ -189,7 +190,8 @@ class TacticianConfig:
     """Tactician: one SARSA table per strategy, the subgoal test, the recharge policy."""
 
     #: SARSA hyper-parameters of every strategy table (Table 1: epsilon 0.05).
-    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.3, gamma=0.98))
+    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.3, gamma=0.98,
+                                                                   q_init=-30.0))
     #: Range bin edges Critical|Close|Far [m]; the first is the subgoal's "near a wall".
     range_thresholds: Tuple[float, ...] = (1.0, 2.5)
     #: Velocity magnitude edges still|slow|fast per axis [m/s].
@@ -197,10 +199,10 @@ class TacticianConfig:
     #: Speed below which the UAV counts as stationary for the subgoal test [m/s].
     stationary_speed: float = 0.3
     #: Subgoal test on the velocity toward the wall only (false: on the speed) [-].
-    stationary_along: bool = False
+    stationary_along: bool = True
     #: State frame of the strategy tables: 'world' (4 ranges, vx, vy) or 'strategy' (ranges
     #: ahead / right / left, velocity along / across the strategy) [-].
-    frame: str = 'world'
+    frame: str = 'strategy'
     #: Maximum ticks of one direction strategy (then REASON_STEP_CAP) [ticks].
     step_cap: int = 30
     #: Pseudo-reward added to the primitive reward when the subgoal is reached [-].
@@ -254,7 +256,7 @@ class StrategistConfig:
     #: Subgoal test of the tactician, for the mask: stationary speed [m/s].
     stationary_speed: float = 0.3
     #: Subgoal test of the tactician, for the mask: velocity toward the wall only [-].
-    stationary_along: bool = False
+    stationary_along: bool = True
     #: Strategies per root EXPLORE option with the battery model (Section V.G: 5) [-].
     max_strategies: int = 5
 

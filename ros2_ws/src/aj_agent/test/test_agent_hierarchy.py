@@ -22,6 +22,8 @@ def tactician(**kw):
     kw.setdefault('range_thresholds', (0.5, 2.0))
     kw.setdefault('velocity_magnitudes', (0.25, 1.5))
     kw.setdefault('subgoal_reward', 0.0)
+    kw.setdefault('frame', 'world')  # hand-computed keys and tests of the world frame and
+    kw.setdefault('stationary_along', False)  # the full-stop subgoal (test_agent_frames: the rest)
     cfg = TacticianConfig(sarsa=SarsaConfig(alpha=0.2, gamma=0.9, epsilon=0.05), **kw)
     return Tactician(cfg, np.random.default_rng(0), report_gamma=0.9)
 
@@ -299,7 +301,11 @@ def test_strategist_offers_only_strategies_whose_subgoal_does_not_hold():
     s = explore_strategist(battery=False)
     corner = Obs((0.2, 5.0, 5.0, 0.3), (0.0, 0.1))  # stationary in the upper-left corner
     assert s.available(corner) == (RIGHT, DOWN)
-    assert s.available(Obs((0.2, 5.0, 5.0, 0.3), (0.0, 0.5))) is None  # moving: all
+    # moving up at 0.5 m/s: UP has not stopped; LEFT has (its along-the-wall test ignores the
+    # upward drift, the default); with the full-stop test nothing is masked
+    assert s.available(Obs((0.2, 5.0, 5.0, 0.3), (0.0, 0.5))) == (UP, RIGHT, DOWN)
+    full_stop = Strategist(StrategistConfig(stationary_along=False), np.random.default_rng(0))
+    assert full_stop.available(Obs((0.2, 5.0, 5.0, 0.3), (0.0, 0.5))) is None
     chosen = {s.propose(corner, k, 0).action for k in range(200)}
     assert chosen == {RIGHT, DOWN}
     unmasked = Strategist(StrategistConfig(mask_satisfied=False), np.random.default_rng(0))

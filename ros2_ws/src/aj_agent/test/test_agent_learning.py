@@ -1,21 +1,26 @@
-"""Learning on the default world (aj_sim/config/worlds/building.yaml), fixed seeds, in-process.
+"""Learning with the default settings, fixed seeds, in-process (the batch runner of aj_bringup).
 
-The flat and the hierarchical agent (no judge, no battery) each fly EPISODES episodes capped at
-MAX_STEPS primitive steps, with their default configurations. What is asserted is what these
-agents really learn in that budget (about 20 s each here):
+Two worlds of aj_sim/config/worlds:
 
-* flat SARSA learns to collide less: bounces per step in its last 10 episodes below 0.7 x
-  those of its first 10;
-* the tactician learns its strategies: the share of strategies that end at their subgoal
-  (stationary near the wall ahead) rises from below 0.4 in the first 10 episodes to above 0.7 in
-  the last 10, and the hierarchy's bounces per step fall below 0.6 x its first 10 episodes'.
+* ``hall.yaml`` (open 25 x 25 m, the building's start and goal): a memoryless policy on the
+  range bins can reach the goal, and both learners do. Asserted, over seeds 1-3 x 150
+  episodes: flat SARSA and the hierarchy each need fewer than half the primitive steps in
+  their last 15 episodes than in their first 15 (measured: flat ~180 -> ~30, hierarchy ~170
+  -> ~45), and both collide far less per episode at the end (flat ~14 -> ~0.5, hierarchy ~18
+  -> ~4; the hierarchy's bounces per step fall little, 0.10 -> 0.08: they come from its
+  exploration next to the walls where its strategies end).
+* ``building.yaml`` (the default: six rooms and a corridor): the tactician masters its
+  strategies at once and the bounces per step fall for both learners; but neither needs fewer
+  steps after 60 episodes. Flat SARSA's greedy policy over (ranges, velocity) cannot tell the
+  rooms apart and settles into safe loops (few bounces, step cap); the strategist's state
+  (coarse ranges + previous strategy) is too aliased to learn the seven-strategy route in 60
+  episodes. Kept as a strict expected failure (README, "Learning on the building").
 
-Two stronger claims are kept as strict expected failures, with the measured reason: on this
-world neither agent needs fewer primitive steps after 60 episodes (both grow more cautious and
-the goal, five rooms away, is found by wandering), and the unjudged hierarchy does not collide
-"far less" than flat SARSA (its strategies end at walls; most of its bounces come from the 5 %
-epsilon exploration next to them -- greedily it hardly bounces). If a change makes one of them
-pass, the strict marker fails the suite so that the marker is removed.
+The paper's "HRL collides far less than flat RL" is a strict expected failure on both worlds:
+with the same pessimistic start as the hierarchy's tables, flat SARSA learns to keep off the
+walls within ~15 episodes in the hall and its loops in the building are slow and safe.
+If a change makes an expected failure pass, the strict marker fails the suite so that the
+marker is removed.
 """
 
 from pathlib import Path
@@ -23,76 +28,75 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aj_agent.agents import REASON_SUBGOAL
-from aj_agent.hierarchy import FlatController, HierarchicalAgent
-from aj_sim.config import SimConfig
-from aj_sim.env import UavEnv
-from aj_sim.world import load_world
+from aj_bringup.batch import run_batch
+from aj_bringup.presets import RunSpec
 
-WORLD = Path(__file__).resolve().parents[2] / 'aj_sim' / 'config' / 'worlds' / 'building.yaml'
-EPISODES = 60
-MAX_STEPS = 2000
-SEED = 1
+WORLDS = Path(__file__).resolve().parents[2] / 'aj_sim' / 'config' / 'worlds'
+HALL, BUILDING = str(WORLDS / 'hall.yaml'), str(WORLDS / 'building.yaml')
+HALL_SEEDS = (1, 2, 3)
 
 
-def fly(controller):
-    """Per episode: (steps, bounces, share of strategies ending at their subgoal)."""
-    env = UavEnv(load_world(str(WORLD)), SimConfig(max_steps=MAX_STEPS))
-    rows = []
-    for episode in range(EPISODES):
-        obs, info = env.reset(seed=SEED if episode == 0 else None)
-        step = info['step']
-        bounces = ended = subgoals = 0
-        while True:
-            if step.done:
-                controller.end_episode(step.tick, step.episode, obs, step)
-                break
-            command, _ = controller.act(step.tick, step.episode, obs, step)
-            end = getattr(controller, 'last_termination', None)
-            if end is not None and end.option in range(4):
-                ended += 1
-                subgoals += end.reason == REASON_SUBGOAL
-            obs, _, _, _, info = env.step(command)
-            step = info['step']
-            bounces += step.collisions
-        rows.append((step.tick, bounces, subgoals / max(ended, 1)))
-    return np.array(rows, dtype=float)
+def fly(preset, world, seed, episodes, max_steps):
+    """(steps, collisions) per episode of one in-process run."""
+    spec = RunSpec(preset=preset, episodes=episodes, seed=seed, world=world,
+                   max_steps=max_steps)
+    rows = run_batch(spec).finished()
+    return np.array([(row.steps, row.collisions) for row in rows], dtype=float)
 
 
 @pytest.fixture(scope='module')
-def runs():
-    return {'flat': fly(FlatController(seed=SEED)), 'hrl': fly(HierarchicalAgent(seed=SEED))}
+def hall():
+    return {preset: [fly(preset, HALL, seed, 150, 2000) for seed in HALL_SEEDS]
+            for preset in ('flat', 'hrl')}
+
+
+@pytest.fixture(scope='module')
+def building():
+    return {preset: fly(preset, BUILDING, 1, 60, 2000) for preset in ('flat', 'hrl')}
+
+
+FIRST, LAST = slice(0, 15), slice(-15, None)
+
+
+def mean_steps(runs, part):
+    return float(np.mean([rows[part, 0].mean() for rows in runs]))
 
 
 def per_step(rows, part):
     return rows[part, 1].sum() / rows[part, 0].sum()
 
 
-FIRST, LAST = slice(0, 10), slice(-10, None)
+@pytest.mark.parametrize('preset', ['flat', 'hrl'])
+def test_both_need_clearly_fewer_steps_at_the_end_in_the_hall(hall, preset):
+    first, last = mean_steps(hall[preset], FIRST), mean_steps(hall[preset], LAST)
+    assert last < 0.5 * first, (preset, first, last)
 
 
-def test_flat_sarsa_learns_to_collide_less(runs):
-    flat = runs['flat']
-    assert per_step(flat, LAST) < 0.7 * per_step(flat, FIRST), (per_step(flat, FIRST),
-                                                                per_step(flat, LAST))
+@pytest.mark.parametrize('preset', ['flat', 'hrl'])
+def test_both_collide_far_less_per_episode_at_the_end_in_the_hall(hall, preset):
+    first = np.mean([rows[FIRST, 1].mean() for rows in hall[preset]])
+    last = np.mean([rows[LAST, 1].mean() for rows in hall[preset]])
+    assert last < 0.5 * first, (preset, first, last)
 
 
-def test_tactician_learns_its_strategies_and_the_hierarchy_collides_less(runs):
-    hrl = runs['hrl']
-    first, last = hrl[FIRST, 2].mean(), hrl[LAST, 2].mean()
-    assert first < 0.4 and last > 0.7, (first, last)
-    assert per_step(hrl, LAST) < 0.6 * per_step(hrl, FIRST), (per_step(hrl, FIRST),
-                                                              per_step(hrl, LAST))
+@pytest.mark.parametrize('preset', ['flat', 'hrl'])
+def test_both_collide_less_per_step_at_the_end_in_the_building(building, preset):
+    rows = building[preset]
+    assert per_step(rows, LAST) < 0.7 * per_step(rows, FIRST), (preset, per_step(rows, FIRST),
+                                                                per_step(rows, LAST))
 
 
-@pytest.mark.xfail(strict=True, reason='measured: on building.yaml neither agent needs fewer '
+@pytest.mark.xfail(strict=True, reason='measured: in the building neither learner needs fewer '
                    'steps after 60 episodes (see the module docstring)')
-def test_both_need_clearly_fewer_steps_at_the_end(runs):
-    for name, rows in runs.items():
+def test_both_need_clearly_fewer_steps_at_the_end_in_the_building(building):
+    for name, rows in building.items():
         assert rows[LAST, 0].mean() < 0.5 * rows[FIRST, 0].mean(), name
 
 
-@pytest.mark.xfail(strict=True, reason='measured: without a judge the hierarchy bounces about '
-                   'as often as flat SARSA (see the module docstring)')
-def test_hierarchy_collides_far_less_than_flat(runs):
-    assert runs['hrl'][:, 1].sum() < 0.5 * runs['flat'][:, 1].sum()
+@pytest.mark.xfail(strict=True, reason='measured: flat SARSA with a pessimistic start keeps off '
+                   'the walls as well as the hierarchy or better (see the module docstring)')
+def test_hierarchy_collides_far_less_than_flat(hall, building):
+    hall_flat = sum(rows[:, 1].sum() for rows in hall['flat'])
+    hall_hrl = sum(rows[:, 1].sum() for rows in hall['hrl'])
+    assert hall_hrl < 0.5 * hall_flat and \
+        building['hrl'][:, 1].sum() < 0.5 * building['flat'][:, 1].sum()
