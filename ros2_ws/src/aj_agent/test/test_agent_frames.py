@@ -116,9 +116,13 @@ def test_agent_settings_errors_name_file_section_key(tmp_path, text, message):
     assert '\n' not in str(err.value)
 
 
-def test_shipped_settings_file_loads():
+def test_shipped_settings_files_load():
     from pathlib import Path
-    shipped = Path(__file__).resolve().parents[1] / 'config' / 'strategy_frame.yaml'
-    s = agent_config.load(shipped)
-    assert s.hierarchy.tactician.frame == 'strategy'
-    assert np.isfinite(s.flat.sarsa.q_init)
+    config = Path(__file__).resolve().parents[1] / 'config'
+    literal = agent_config.load(config / 'paper_literal.yaml')
+    t = literal.hierarchy.tactician
+    assert (t.frame, t.stationary_along, t.sarsa.q_init, literal.flat.sarsa.q_init) == \
+        ('world', False, 0.0, 0.0)
+    landmark = agent_config.load(config / 'landmark.yaml').hierarchy.strategist
+    assert (landmark.use_ranges, landmark.landmark_cell, landmark.sarsa.q_init) == \
+        (False, 2.5, -100.0)
