@@ -1,0 +1,82 @@
+"""Agent settings files (--agent-config): the same learners in-process and in the node graph.
+
+A lockstep graph run with a non-default settings file gives the same files as the in-process
+run with it (the nodes read the file through params.yaml), and differs from a run with the
+defaults (the settings really reach the learners). Bad files are one `error:` line, status 2.
+"""
+
+import filecmp
+import os
+import subprocess
+import sys
+
+import pytest
+
+from aj_bringup import graph
+from aj_bringup.batch import run_batch
+from aj_bringup.presets import RunSpec
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG = os.path.join(ROOT, 'ros2_ws', 'src', 'aj_agent', 'config')
+LITERAL = os.path.join(CONFIG, 'paper_literal.yaml')
+
+
+def aj(*args, timeout=600):
+    return subprocess.run([sys.executable, '-m', 'aj_bringup.cli', *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_params_file_carries_the_settings_to_each_node():
+    spec = RunSpec(preset='shrl', agent_config=LITERAL)
+    params = graph.graph_params(spec, None, 4)
+    tactician = params[f'{graph.NAMESPACE}/tactician']['ros__parameters']
+    assert (tactician['frame'], tactician['stationary_along'], tactician['q_init']) == \
+        ('world', False, 0.0)
+    strategist = params[f'{graph.NAMESPACE}/strategist']['ros__parameters']
+    assert strategist['stationary_along'] is False  # the mask follows the tactician's test
+    assert 'frame' not in params[f'{graph.NAMESPACE}/root']['ros__parameters']
+    default = graph.graph_params(RunSpec(preset='shrl'), None, 4)
+    assert 'frame' not in default[f'{graph.NAMESPACE}/tactician']['ros__parameters']
+    assert RunSpec(preset='shrl', agent_config=LITERAL).meta()['agent_config']['flat'] == \
+        {'q_init': 0.0}
+
+
+def test_in_process_runs_follow_the_settings():
+    kw = dict(episodes=3, seed=5, max_steps=300)
+    for preset in ('flat', 'hrl'):
+        default = run_batch(RunSpec(preset=preset, **kw)).finished()
+        literal = run_batch(RunSpec(preset=preset, agent_config=LITERAL, **kw)).finished()
+        assert [(r.steps, r.collisions, r.ret) for r in default] != \
+            [(r.steps, r.collisions, r.ret) for r in literal], preset
+
+
+@pytest.mark.graph
+def test_lockstep_graph_with_a_settings_file_equals_in_process(tmp_path, ros_domain):
+    common = ['--episodes', '2', '--seed', '4', '--max-steps', '300',
+              '--agent-config', LITERAL]
+    run = aj('run', 'shrl', *common, '--out', str(tmp_path / 'graph'), '--no-record')
+    assert run.returncode == 0, run.stdout + run.stderr
+    batch = aj('experiment', 'shrl', *common, '--trials', '1', '--workers', '1',
+               '--out', str(tmp_path / 'batch'))
+    assert batch.returncode == 0, batch.stdout + batch.stderr
+    for name in ('episodes.csv', 'collisions.csv', 'judge.csv'):
+        a, b = tmp_path / 'graph' / name, tmp_path / 'batch' / 'trial_1' / name
+        assert filecmp.cmp(a, b, shallow=False), f'{name} differs'
+    default = aj('experiment', 'shrl', *common[:-2], '--trials', '1', '--workers', '1',
+                 '--out', str(tmp_path / 'default'))
+    assert default.returncode == 0, default.stdout + default.stderr
+    assert (tmp_path / 'default' / 'trial_1' / 'episodes.csv').read_text() != \
+        (tmp_path / 'graph' / 'episodes.csv').read_text()
+
+
+@pytest.mark.parametrize('command', ['run', 'experiment'])
+def test_bad_settings_file_is_one_error_line(tmp_path, command):
+    bad = tmp_path / 'agents.yaml'
+    bad.write_text('tactician: {frame: diagonal}\n')
+    out = aj(command, 'shrl', '--agent-config', str(bad), '--episodes', '1')
+    assert out.returncode == 2, out.stdout + out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
+    assert str(bad) in lines[0] and 'frame: must be one of world, strategy' in lines[0]
+    missing = aj(command, 'shrl', '--agent-config', str(tmp_path / 'none.yaml'))
+    assert missing.returncode == 2 and 'no such file' in missing.stderr
