@@ -80,3 +80,14 @@ def test_bad_settings_file_is_one_error_line(tmp_path, command):
     assert str(bad) in lines[0] and 'frame: must be one of world, strategy' in lines[0]
     missing = aj(command, 'shrl', '--agent-config', str(tmp_path / 'none.yaml'))
     assert missing.returncode == 2 and 'no such file' in missing.stderr
+
+
+def test_experiment_report_lists_the_settings_it_ran_with(tmp_path):
+    from aj_bringup.experiment import run_experiment
+    out = tmp_path / 'exp'
+    assert run_experiment('flat', episodes=2, trials=1, seed=3, workers=1, max_steps=200,
+                          agent_config=LITERAL, out=str(out), quiet=True) == 0
+    report = (out / 'REPORT.md').read_text()
+    assert 'Agent settings of this experiment' in report
+    assert 'tactician: frame world, q_init 0.0, stationary_along False' in report
+    assert 'Step cap of this experiment:** 200' in report

@@ -78,7 +78,7 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout
             target = json.load(f)['target']
     from aj_bringup.experiment import STUDIES
     paths = []
-    notes = setting_notes()
+    notes = setting_notes() + experiment_settings(exp_dir)
     if target == 'all':
         for study in ('table2', 'table3', 'battery'):
             paths += [str(p) for p in write_experiment_report(
@@ -92,6 +92,30 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout
     for path in paths:
         stream.write(f'  {path}\n')
     return paths
+
+
+def experiment_settings(exp_dir: str) -> str:
+    """The world and agent settings an experiment ran with, when not the defaults (from its
+    experiment.json), as lines for the differences section."""
+    try:
+        with open(os.path.join(exp_dir, 'experiment.json')) as f:
+            meta = json.load(f)
+    except (OSError, ValueError):
+        return ''
+    lines = []
+    if meta.get('world'):
+        lines.append(f'- **World of this experiment:** `{os.path.basename(meta["world"])}` '
+                     f'(not the default building).')
+    if meta.get('max_steps'):
+        lines.append(f'- **Step cap of this experiment:** {meta["max_steps"]} primitive actions.')
+    sections = {k: v for k, v in (meta.get('agent_config') or {}).items() if v}
+    if sections:
+        given = '; '.join(f'{level}: ' + ', '.join(f'{key} {value}' for key, value in
+                                                   sorted(values.items()))
+                          for level, values in sections.items())
+        lines.append(f'- **Agent settings of this experiment** (`--agent-config`, over the '
+                     f'defaults above): {given}.')
+    return ('\n' + '\n'.join(lines) + '\n') if lines else ''
 
 
 def setting_notes() -> str:
