@@ -390,7 +390,13 @@ def main(args=None):
         pass
     finally:
         node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            rclpy.try_shutdown()
+        except RuntimeError:
+            # rclpy's SIGINT handler shut the context down between try_shutdown's check and
+            # its rcl_shutdown (seen about once in 20 runs: exit code 1 after a clean run).
+            if rclpy.ok():
+                raise
 
 
 if __name__ == '__main__':
