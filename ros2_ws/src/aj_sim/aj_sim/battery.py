@@ -7,6 +7,8 @@ depletion *event* fires on the substep where the level first reaches the bound; 
 only after the battery was recharged above the bound. With the model off the level is 100 %.
 """
 
+import math
+
 
 class Battery:
     """Battery level and depletion events; `update` runs once per physics substep."""
@@ -37,6 +39,38 @@ class Battery:
     def at_lower_bound(self) -> bool:
         """The level is held at the lower bound (depleted)."""
         return self.enabled and self.level <= self.lower_bound
+
+    def zone_margin(self, x: float, y: float) -> float:
+        """Distance from (x, y) to the edge of the recharge zone [m], less a rounding margin:
+        a centre that moves less than this stays on its side of the edge (`in_zone` keeps its
+        value). 0 or less near the edge."""
+        dx, dy = x - self._px, y - self._py
+        return abs(math.sqrt(dx * dx + dy * dy) - math.sqrt(self._r2)) - 1e-9
+
+    def update_substeps(self, dt: float, inside: bool, count: int) -> tuple:
+        """`count` calls of `update(dt, inside)` in a row, without the call overhead (the same
+        arithmetic in the same order). Returns (a depletion event happened, the level was at
+        the lower bound after at least one of them)."""
+        if not self.enabled or count <= 0:
+            return False, False
+        level, armed, lower = self.level, self._armed, self.lower_bound
+        event = low = False
+        for _ in range(count):
+            if inside:
+                level = min(100.0, level + self._recharge * dt)
+            else:
+                level -= self._drain * dt
+            if level <= lower + 1e-12:
+                level = lower
+                if armed:
+                    armed = False
+                    event = True
+            elif level > lower:
+                armed = True
+            if level <= lower:
+                low = True
+        self.level, self._armed = level, armed
+        return event, low
 
     def update(self, dt: float, inside: bool) -> bool:
         """Advance dt seconds, inside or outside the zone; True on a new depletion event."""

@@ -64,6 +64,7 @@ class Dynamics:
         self._cand = self._rects
         self._reach = (-_INF, -_INF, _INF, _INF)
         self._box = (0.0, 0.0, 0.0, 0.0)
+        self._box_here = False
 
     # State -------------------------------------------------------------------------------------
     def reset(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
@@ -96,6 +97,7 @@ class Dynamics:
         self._cand = tuple(w for w in self._rects
                            if w[0] < bx1 and bx0 < w[2] and w[1] < by1 and by0 < w[3])
         self._box = self._free_box(x, y)
+        self._box_here = True
 
     # Broad phase -------------------------------------------------------------------------------
     def _free_box(self, x, y):
@@ -142,43 +144,60 @@ class Dynamics:
         return self._advance_substep(n, goal)
 
     def _advance_substep(self, n, goal):
+        # The hot loop (100 substeps per command interval): plain floats in locals. Two tests are
+        # skipped when their outcome is known, which changes no result: the goal test while the
+        # goal lies outside the interval's reach box (the centre cannot leave that box, the
+        # broad phase relies on the same bound), and the recomputation of the free box when it
+        # was computed at the current position already (it is a function of the position).
         x, y, vx, vy = self.x, self.y, self.vx, self.vy
         ax, ay = self._ax, self._ay
         dt = self._dt
         half_dt = 0.5 * dt
+        dvx, dvy = ax * dt, ay * dt  # the velocity change of a substep without drag
         v_max = self._v_max
         v_max2 = v_max * v_max
         drag = self._drag
+        sqrt = math.sqrt
         bx0, by0, bx1, by1 = self._box
+        box_here = self._box_here  # the free box was computed at (x, y)
         gx0, gy0, gx1, gy1 = goal
+        rx0, ry0, rx1, ry1 = self._reach
+        goal_near = gx0 <= rx1 and rx0 <= gx1 and gy0 <= ry1 and ry0 <= gy1
         done = 0
         reached = False
         while done < n:
             if drag:
                 ex, ey = ax - drag * vx, ay - drag * vy
-            else:
-                ex, ey = ax, ay
-            nvx = vx + ex * dt
-            nvy = vy + ey * dt
+                dvx, dvy = ex * dt, ey * dt
+            nvx = vx + dvx
+            nvy = vy + dvy
             s2 = nvx * nvx + nvy * nvy
             if s2 > v_max2:
-                f = v_max / math.sqrt(s2)
+                f = v_max / sqrt(s2)
                 nvx *= f
                 nvy *= f
             nx = x + (vx + nvx) * half_dt
             ny = y + (vy + nvy) * half_dt
-            if not (bx0 <= nx <= bx1 and by0 <= ny <= by1):
-                bx0, by0, bx1, by1 = self._free_box(x, y)
-                if not (bx0 <= nx <= bx1 and by0 <= ny <= by1):
-                    nx, ny, nvx, nvy = self._swept_substep(x, y, vx, vy, ex, ey, dt)
+            if bx0 <= nx <= bx1 and by0 <= ny <= by1:
+                box_here = False
+            else:
+                if not box_here:
+                    bx0, by0, bx1, by1 = self._free_box(x, y)
+                if bx0 <= nx <= bx1 and by0 <= ny <= by1:
+                    box_here = False
+                else:
+                    nx, ny, nvx, nvy = self._swept_substep(x, y, vx, vy, ex if drag else ax,
+                                                           ey if drag else ay, dt)
                     bx0, by0, bx1, by1 = self._free_box(nx, ny)
+                    box_here = True
             x, y, vx, vy = nx, ny, nvx, nvy
             done += 1
-            if gx0 <= x <= gx1 and gy0 <= y <= gy1:
+            if goal_near and gx0 <= x <= gx1 and gy0 <= y <= gy1:
                 reached = True
                 break
         self.x, self.y, self.vx, self.vy = x, y, vx, vy
         self._box = (bx0, by0, bx1, by1)
+        self._box_here = box_here
         return done, reached
 
     def _swept_substep(self, x, y, vx, vy, ax, ay, dt):

@@ -7,6 +7,7 @@ substeps. `step()` is exactly those calls, so both give identical trajectories.
 
 from dataclasses import dataclass
 import math
+import struct
 
 import numpy as np
 
@@ -24,11 +25,20 @@ NO_COMMAND = 255
 JITTER_ATTEMPTS = 100
 
 
+_FLOAT32 = struct.Struct('f')
+
+
 def f32(x: float) -> float:
     """x rounded to the nearest float32: values that travel in float32 message fields (ranges,
     battery, impact speeds, reward) are reported rounded so a message round trip is lossless
-    and the node graph sees exactly what the batch runner sees."""
-    return float(np.float32(x))
+    and the node graph sees exactly what the batch runner sees.
+
+    Same value as float(numpy.float32(x)) (both are the C double -> float conversion, round to
+    nearest even), in a third of the time: it runs about ten times per command interval."""
+    try:
+        return _FLOAT32.unpack(_FLOAT32.pack(x))[0]
+    except OverflowError:  # beyond the float32 range, where numpy gives +-inf
+        return math.copysign(math.inf, x)
 
 
 @dataclass(frozen=True)
@@ -164,6 +174,13 @@ class UavEnv:
         self._goal = world.goal
         self._n = config.substeps_per_interval
         self._dt = config.dt
+        # Largest distance the centre can move in one substep at v_max, with a margin [m].
+        self._max_travel = config.v_max * config.dt * (1.0 + 1e-6) + 1e-9
+        self._interval_ns = round(config.command_interval * 1e9)
+        self._recharge_point = world.recharge_position
+        # The three rewards, float32-rounded once: goal, unsafe, step.
+        self._rewards = (f32(config.reward_goal), f32(config.reward_unsafe),
+                         f32(config.reward_step))
         self._rng = None
         self._episode = -1
         self._tick = 0
@@ -198,7 +215,7 @@ class UavEnv:
     @property
     def sim_time_ns(self) -> int:
         """Env clock in integer nanoseconds (exact, monotonic; for message stamps)."""
-        return self._substeps_total * round(self.config.command_interval * 1e9) // self._n
+        return self._substeps_total * self._interval_ns // self._n
 
     @property
     def episode_time(self) -> float:
@@ -327,16 +344,26 @@ class UavEnv:
         if n <= 0:
             return self._left > 0
         if self._battery.enabled:
+            # The battery is updated after every substep, inside or outside the recharge zone
+            # as the centre was at the start of that substep. The substeps run in chunks over
+            # which that cannot change (the centre moves at most `_max_travel` per substep), so
+            # the dynamics integrate a chunk in one call; near the zone's edge a chunk is one
+            # substep. Same updates, same order, same floats as one substep at a time.
             dyn, battery, dt = self._dyn, self._battery, self._dt
             done = 0
             reached = False
             while done < n and not reached:
-                inside = battery.in_zone(dyn.x, dyn.y)
-                k, reached = dyn.advance(1, self._goal)
+                x, y = dyn.x, dyn.y
+                inside = battery.in_zone(x, y)
+                speed = math.hypot(dyn.vx, dyn.vy)
+                travel = self._max_travel * max(1.0, speed / self.config.v_max)
+                chunk = 1 + max(0, int(battery.zone_margin(x, y) / travel))
+                k, reached = dyn.advance(min(chunk, n - done), self._goal)
                 done += k
-                if battery.update(dt, inside):
+                event, low = battery.update_substeps(dt, inside, k)
+                if event:
                     self._depleted = True
-                if battery.at_lower_bound:
+                if low:
                     self._low = True
         else:
             done, reached = self._dyn.advance(n, self._goal)
@@ -349,10 +376,12 @@ class UavEnv:
 
     def sense(self) -> Observation:
         """The observation now (any time)."""
-        x, y = self._dyn.x, self._dyn.y
-        px, py = self.world.recharge_position
-        return Observation(ranges=tuple(f32(r) for r in self._sensor.ranges(x, y)),
-                           velocity=(self._dyn.vx, self._dyn.vy),
+        dyn = self._dyn
+        x, y = dyn.x, dyn.y
+        px, py = self._recharge_point
+        up, right, down, left = self._sensor.ranges(x, y)
+        return Observation(ranges=(f32(up), f32(right), f32(down), f32(left)),
+                           velocity=(dyn.vx, dyn.vy),
                            battery=f32(self._battery.level), recharge=(px - x, py - y))
 
     def end_interval(self) -> tuple:
@@ -364,15 +393,15 @@ class UavEnv:
                                'call advance() first')
         self._in_interval = False
         self._tick += 1
-        c = self.config
+        reward_goal, reward_unsafe, reward_step = self._rewards
         if self._goal_hit:
-            reward = f32(c.reward_goal)
+            reward = reward_goal
         elif self._dyn.impacts or self._low:
-            reward = f32(c.reward_unsafe)
+            reward = reward_unsafe
         else:
-            reward = f32(c.reward_step)
+            reward = reward_step
         terminated = self._goal_hit
-        truncated = not terminated and self._tick >= c.max_steps
+        truncated = not terminated and self._tick >= self.config.max_steps
         self._done = terminated or truncated
         step = self._make_step(reward, truncated)
         return self.sense(), reward, terminated, truncated, self._info(step)
@@ -397,16 +426,17 @@ class UavEnv:
         return x, y
 
     def _make_step(self, reward, truncated) -> StepInfo:
-        impacts = tuple(f32(v) for v in self._dyn.impacts)
+        dyn, battery = self._dyn, self._battery
+        impacts = tuple([f32(v) for v in dyn.impacts]) if dyn.impacts else ()
         step = StepInfo(
             tick=self._tick, episode=self._episode, command=self._command, reward=float(reward),
             collision=bool(impacts), collisions=len(impacts),
             impact_speed=max(impacts) if impacts else math.nan, impact_speeds=impacts,
             goal_reached=self._goal_hit, battery_depleted=self._depleted,
-            battery=f32(self._battery.level),
-            recharging=self.recharging,
-            done=self._done, truncated=bool(truncated), sim_time=self.sim_time,
-            velocity_x=f32(self._dyn.vx), velocity_y=f32(self._dyn.vy))
+            battery=f32(battery.level),
+            recharging=battery.enabled and battery.in_zone(dyn.x, dyn.y),
+            done=self._done, truncated=bool(truncated), sim_time=self.sim_time_ns / 1e9,
+            velocity_x=f32(dyn.vx), velocity_y=f32(dyn.vy))
         self._last_step = step
         return step
 

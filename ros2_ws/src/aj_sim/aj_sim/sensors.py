@@ -38,4 +38,5 @@ class RangeSensor:
                 else:
                     right = left = 0.0
         r, cap = self._r, self._max
-        return tuple(min(max(d - r, 0.0), cap) for d in (up, right, down, left))
+        return (min(max(up - r, 0.0), cap), min(max(right - r, 0.0), cap),
+                min(max(down - r, 0.0), cap), min(max(left - r, 0.0), cap))
