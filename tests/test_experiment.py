@@ -1,0 +1,70 @@
+"""Issue 7: `aj experiment` gives the same numbers whatever the number of workers, keeps the
+finished trials of an interrupted experiment and resumes it without redoing them."""
+
+import filecmp
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from aj_bringup.experiment import run_experiment
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = dict(episodes=4, trials=2, seed=21, max_steps=300, report=False, quiet=True)
+FILES = ('episodes.csv', 'collisions.csv', 'judge.csv')
+
+
+def trial_folders(out: Path) -> dict:
+    return {p.parent.relative_to(out): p.parent for p in out.rglob('run.json')}
+
+
+def test_same_numbers_with_one_or_two_workers(tmp_path):
+    one, two = tmp_path / 'one', tmp_path / 'two'
+    assert run_experiment('table2', workers=1, out=str(one), **SMALL) == 0
+    assert run_experiment('table2', workers=2, out=str(two), **SMALL) == 0
+    a, b = trial_folders(one), trial_folders(two)
+    assert set(a) == set(b) and len(a) == 1 + 3 * 2  # random once, flat/hrl/shrl twice
+    for name in a:
+        for f in FILES:
+            assert filecmp.cmp(a[name] / f, b[name] / f, shallow=False), (name, f)
+    # different seeds really give different runs (the comparison above can fail)
+    flat = [(a[Path('flat') / f'trial_{k}'] / 'episodes.csv').read_text() for k in (1, 2)]
+    assert flat[0] != flat[1]
+
+
+def test_interrupted_experiment_keeps_finished_trials_and_resumes(tmp_path):
+    out = tmp_path / 'exp'
+    args = [sys.executable, '-m', 'aj_bringup.cli', 'experiment', 'hrl', '--trials', '6',
+            '--episodes', '3', '--max-steps', '2000', '--seed', '5', '--workers', '1',
+            '--out', str(out)]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out / 'trial_2' / 'run.json').exists():
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert 'interrupted:' in err and 'run the same command again to resume' in err
+    assert 'Traceback' not in err
+    kept = sorted(p.name for p in out.iterdir() if (p / 'run.json').exists())
+    assert 2 <= len(kept) < 6, kept
+    assert not [p for p in out.iterdir() if p.name.endswith('.partial')
+                and (p / 'run.json').exists()]  # no half-written trial counts as done
+    stamps = {name: os.stat(out / name / 'episodes.csv').st_mtime_ns for name in kept}
+    again = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert f'({len(kept)} already done)' in again.stderr
+    for name, stamp in stamps.items():  # finished trials were not redone
+        assert os.stat(out / name / 'episodes.csv').st_mtime_ns == stamp, name
+    assert sorted(p.name for p in out.iterdir() if (p / 'run.json').exists()) == \
+        [f'trial_{k}' for k in range(1, 7)]
+    # the resumed experiment equals one run straight through
+    straight = tmp_path / 'straight'
+    assert run_experiment('hrl', episodes=3, trials=6, seed=5, max_steps=2000, workers=2,
+                          out=str(straight), report=False, quiet=True) == 0
+    for k in range(1, 7):
+        assert filecmp.cmp(out / f'trial_{k}' / 'episodes.csv',
+                           straight / f'trial_{k}' / 'episodes.csv', shallow=False), k
