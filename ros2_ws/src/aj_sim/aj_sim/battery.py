@@ -54,12 +54,24 @@ class Battery:
         if not self.enabled or count <= 0:
             return False, False
         level, armed, lower = self.level, self._armed, self.lower_bound
+        drain, recharge = self._drain * dt, self._recharge * dt
+        if not inside and level - count * drain > lower + 1e-6:
+            # Draining, far above the bound for all `count` updates: only the subtraction
+            # matters (each update re-arms; the margin dwarfs the rounding of the sum).
+            for _ in range(count):
+                level -= drain
+            self.level, self._armed = level, True
+            return False, False
+        if inside and level == 100.0 and level > lower + 1e-12:
+            # Full in the zone: min(100, 100 + recharge) is 100 every time.
+            self._armed = True
+            return False, False
         event = low = False
         for _ in range(count):
             if inside:
-                level = min(100.0, level + self._recharge * dt)
+                level = min(100.0, level + recharge)
             else:
-                level -= self._drain * dt
+                level -= drain
             if level <= lower + 1e-12:
                 level = lower
                 if armed:

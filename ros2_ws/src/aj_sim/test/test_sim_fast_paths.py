@@ -36,14 +36,19 @@ def test_battery_update_substeps_equals_repeated_update():
     config = SimConfig(battery=True, drain_rate=30.0, recharge_rate=60.0)
     rng = random.Random(3)
     one, many = (Battery(config, (5.0, 5.0), 1.0) for _ in range(2))
-    for _ in range(2000):
-        inside, count = rng.random() < 0.4, rng.randrange(0, 40)
+    events = fulls = 0
+    for k in range(4000):
+        p_inside = 0.6 if (k // 500) % 2 else 0.15  # phases of recharging and of depletion
+        inside, count = rng.random() < p_inside, rng.randrange(0, 40)
         event = low = False
         for _ in range(count):
             event = one.update(0.01, inside) or event
             low = low or one.at_lower_bound
         assert many.update_substeps(0.01, inside, count) == (event, low)
         assert bits(many.level) == bits(one.level) and many._armed == one._armed
+        events += event
+        fulls += one.level == 100.0
+    assert events > 10 and fulls > 10  # both bounds were reached
 
 
 def _steps(env, commands, substeps_at_a_time):
