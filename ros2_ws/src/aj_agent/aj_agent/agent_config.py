@@ -28,8 +28,10 @@ from aj_agent.sarsa import SarsaConfig
 
 SECTIONS = {'flat': FlatConfig, 'tactician': TacticianConfig, 'strategist': StrategistConfig,
             'root': RootConfig}
-#: Fields the hierarchy copies from the tactician into the strategist (its option mask).
-_COPIED = ('subgoal_range', 'stationary_speed', 'stationary_along')
+#: Fields the hierarchy copies from the tactician into the strategist and the root (their
+#: option masks); set on the tactician only.
+_COPIED = {'strategist': ('subgoal_range', 'stationary_speed', 'stationary_along'),
+           'root': ('full_battery',)}
 
 
 class AgentConfigError(ValueError):
@@ -67,8 +69,9 @@ def _section(cls, values: dict, where: str):
     sarsa_names = {f.name for f in dataclasses.fields(SarsaConfig)}
     own = {f.name for f in dataclasses.fields(cls) if f.name != 'sarsa'}
     known = own | (sarsa_names if hasattr(defaults, 'sarsa') else set())
-    if cls is StrategistConfig:
-        known -= set(_COPIED)  # set on the tactician; the hierarchy copies them
+    for level, copied in _COPIED.items():
+        if cls is SECTIONS[level]:
+            known -= set(copied)  # set on the tactician; the hierarchy copies them
     unknown = sorted(set(values) - known)
     if unknown:
         raise AgentConfigError(f'{where}: unknown key {unknown[0]!r}; known: '
@@ -101,7 +104,8 @@ class AgentSettings:
 
     def node_parameters(self, level: str) -> dict:
         """Parameters of the node of ``level`` ('flat', 'tactician', 'strategist', 'root')
-        that this file sets; the strategist also gets the tactician's subgoal test."""
+        that this file sets; the strategist and the root also get the tactician's values
+        their option masks use."""
         if level not in SECTIONS:
             raise ValueError(f'level: must be one of {", ".join(SECTIONS)}, got {level!r}')
         values = dict(self.raw.get(level, {}))
@@ -110,6 +114,8 @@ class AgentSettings:
             values.update(subgoal_range=float(tactician.range_thresholds[0]),
                           stationary_speed=float(tactician.stationary_speed),
                           stationary_along=bool(tactician.stationary_along))
+        if level == 'root':
+            values.update(full_battery=float(self.hierarchy.tactician.full_battery))
         return {key: list(value) if isinstance(value, tuple) else value
                 for key, value in values.items()}
 

@@ -292,6 +292,12 @@ class RootConfig:
     distance_thresholds: Tuple[float, ...] = (2.0, 6.0, 12.0)
     #: Add the dominant direction of the recharge vector to the state (x 4 states) [-].
     use_direction: bool = False
+    #: Offer RECHARGE_OPTION only below ``full_battery``, where it would not end at once
+    #: (option initiation set) [-].
+    mask_full: bool = True
+    #: The recharge option's end, for the mask (HierarchicalAgent copies the tactician's
+    #: full_battery here) [%].
+    full_battery: float = 99.0
 
     def validate(self) -> 'RootConfig':
         self.sarsa.validate()
@@ -301,6 +307,9 @@ class RootConfig:
         _check_thresholds('distance_thresholds', self.distance_thresholds)
         if not isinstance(self.use_direction, bool):
             raise ValueError(f'use_direction: must be a bool, got {self.use_direction!r}')
+        if not isinstance(self.mask_full, bool):
+            raise ValueError(f'mask_full: must be a bool, got {self.mask_full!r}')
+        _check_number('full_battery', self.full_battery, 0.0, 100.0, low_open=True)
         return self
 
 
@@ -867,11 +876,20 @@ class Root:
         self.table.learn(s, executed, proposed, R, s2, a2, terminal=terminal,
                          duration=duration)
 
+    def available(self, obs) -> Optional[Tuple[int, ...]]:
+        """Options that may be chosen in obs (None: both): not RECHARGE_OPTION with a full
+        battery, where it would end at once -- a no-op the root could repeat for ever at -1 a
+        tick (measured before this mask: 3,056 of 3,504 root decisions in 20 shrl-battery
+        episodes were such recharges)."""
+        if self.config.mask_full and obs.battery >= self.config.full_battery:
+            return (EXPLORE,)
+        return None
+
     def propose(self, obs, tick: int, episode: int) -> Proposal:
         s, key = self.discretiser.encode(obs)
         if not self.battery:
             return Proposal(EXPLORE, key, NO_OPTION, int(tick), int(episode))
-        a = self.table.select(s)
+        a = self.table.select(s, self.available(obs))
         if self._pending is not None and self._last is not None:
             self._learn(s, a)
         self._pending = None

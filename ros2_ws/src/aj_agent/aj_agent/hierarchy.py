@@ -97,7 +97,8 @@ class HierarchicalAgent:
             stationary_along=c.tactician.stationary_along)
         self.strategist = Strategist(strategist_config, component_rng(seed, 'strategist'),
                                      battery=self.battery)
-        self.root = Root(c.root, component_rng(seed, 'root'), battery=self.battery)
+        root_config = dataclasses.replace(c.root, full_battery=c.tactician.full_battery)
+        self.root = Root(root_config, component_rng(seed, 'root'), battery=self.battery)
         self.judges = _check_judges(judges, LEVELS)
         self._judge_list = [self.judges[level] for level in LEVELS if level in self.judges]
         #: Terminations / hand-backs of the last tick (for recorders and tests).

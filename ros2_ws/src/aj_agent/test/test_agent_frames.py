@@ -126,3 +126,25 @@ def test_shipped_settings_files_load():
     landmark = agent_config.load(config / 'landmark.yaml').hierarchy.strategist
     assert (landmark.use_ranges, landmark.landmark_cell, landmark.sarsa.q_init) == \
         (False, 2.5, -100.0)
+
+
+def test_root_offers_recharge_only_below_a_full_battery():
+    from aj_agent.agents import EXPLORE, RECHARGE_OPTION, Root, RootConfig
+    root = Root(RootConfig(), component_rng(1, 'root'), battery=True)
+    assert root.available(Obs(battery=99.0)) == (EXPLORE,)
+    assert root.available(Obs(battery=98.9)) is None
+    chosen = {root.propose(Obs(battery=100.0), k, 0).action for k in range(300)}
+    assert chosen == {EXPLORE}  # even when exploring (epsilon) it cannot pick the no-op
+    root.table.q[:, RECHARGE_OPTION] = 5.0  # prefers recharging wherever it may
+    assert root.propose(Obs(battery=40.0), 300, 0).action in (EXPLORE, RECHARGE_OPTION)
+    assert {root.propose(Obs(battery=40.0), k, 0).action for k in range(301, 400)} >= \
+        {RECHARGE_OPTION}
+    free = Root(RootConfig(mask_full=False), component_rng(1, 'root'), battery=True)
+    assert free.available(Obs(battery=100.0)) is None
+    agent = HierarchicalAgent(HierarchyConfig(tactician=TacticianConfig(full_battery=90.0)),
+                              battery=True)
+    assert agent.root.config.full_battery == 90.0
+    s = agent_config.from_dict({'tactician': {'full_battery': 90.0}})
+    assert s.node_parameters('root') == {'full_battery': 90.0}
+    with pytest.raises(agent_config.AgentConfigError, match="root: unknown key 'full_battery'"):
+        agent_config.from_dict({'root': {'full_battery': 90.0}})
