@@ -156,6 +156,11 @@ def _check_number(name, value, low=None, high=None, integer=False, low_open=Fals
         raise ValueError(f'{name}: must be <= {high}, got {value!r}')
 
 
+def _check_bool(name, value):
+    if not isinstance(value, bool):
+        raise ValueError(f'{name}: must be a bool, got {value!r}')
+
+
 def _check_thresholds(name, values):
     values = tuple(values)
     if not values:
@@ -221,8 +226,7 @@ class TacticianConfig:
         _check_thresholds('range_thresholds', self.range_thresholds)
         _check_thresholds('velocity_magnitudes', self.velocity_magnitudes)
         _check_number('stationary_speed', self.stationary_speed, 0.0, low_open=True)
-        if not isinstance(self.stationary_along, bool):
-            raise ValueError(f'stationary_along: must be a bool, got {self.stationary_along!r}')
+        _check_bool('stationary_along', self.stationary_along)
         if self.frame not in FRAMES:
             raise ValueError(f"frame: must be one of {', '.join(FRAMES)}, got {self.frame!r}")
         _check_number('step_cap', self.step_cap, 1, integer=True)
@@ -263,19 +267,16 @@ class StrategistConfig:
     def validate(self) -> 'StrategistConfig':
         self.sarsa.validate()
         _check_thresholds('range_thresholds', self.range_thresholds)
-        if not isinstance(self.use_ranges, bool):
-            raise ValueError(f'use_ranges: must be a bool, got {self.use_ranges!r}')
+        _check_bool('use_ranges', self.use_ranges)
         _check_number('landmark_cell', self.landmark_cell, 0.0)
         _check_number('landmark_cells', self.landmark_cells, 1, integer=True)
         if not self.use_ranges and self.landmark_cell == 0:
             raise ValueError('use_ranges: false with landmark_cell 0 leaves the strategist no '
                              'state')
-        if not isinstance(self.mask_satisfied, bool):
-            raise ValueError(f'mask_satisfied: must be a bool, got {self.mask_satisfied!r}')
+        _check_bool('mask_satisfied', self.mask_satisfied)
         _check_number('subgoal_range', self.subgoal_range, 0.0, low_open=True)
         _check_number('stationary_speed', self.stationary_speed, 0.0, low_open=True)
-        if not isinstance(self.stationary_along, bool):
-            raise ValueError(f'stationary_along: must be a bool, got {self.stationary_along!r}')
+        _check_bool('stationary_along', self.stationary_along)
         _check_number('max_strategies', self.max_strategies, 1, integer=True)
         return self
 
@@ -305,10 +306,8 @@ class RootConfig:
         if self.battery_thresholds[-1] >= 100.0:
             raise ValueError('battery_thresholds: must be < 100 %')
         _check_thresholds('distance_thresholds', self.distance_thresholds)
-        if not isinstance(self.use_direction, bool):
-            raise ValueError(f'use_direction: must be a bool, got {self.use_direction!r}')
-        if not isinstance(self.mask_full, bool):
-            raise ValueError(f'mask_full: must be a bool, got {self.mask_full!r}')
+        _check_bool('use_direction', self.use_direction)
+        _check_bool('mask_full', self.mask_full)
         _check_number('full_battery', self.full_battery, 0.0, 100.0, low_open=True)
         return self
 
