@@ -14,6 +14,10 @@ seed S uses seed S + k - 1, so trial 1 is the run `aj run PRESET --seed S` makes
 its folder atomically (a temporary folder renamed when complete), so an interrupted experiment
 keeps its finished trials, and running the same command again resumes without redoing them.
 Results do not depend on the number of workers: every trial is an independent, seeded run.
+
+A study may hold the same run twice (`all`: table2's shrl trials are table3's row 1). Tasks with
+equal RunSpecs run once; the others get a copy of that trial's files, and their run.json names
+the folder it came from (`same_run_as`), so every study still lists all of its trials.
 """
 
 import dataclasses
@@ -82,6 +86,43 @@ def is_done(task: Task) -> bool:
     return os.path.isfile(os.path.join(task.folder, 'run.json'))
 
 
+#: Rough relative CPU cost of a trial per episode and step cap, for the longest-first order:
+#: (fraction of the step cap an episode runs, cost of a step relative to flat's). Random and
+#: flat rarely reach the goal in the default building; the hierarchy does in about half the
+#: steps; judges and the battery model make a step dearer. Only the order depends on it.
+COST = {'random': (1.0, 0.85), 'flat': (1.0, 1.0), 'hrl': (0.45, 1.1), 'shrl': (0.45, 1.4),
+        'shrl-battery': (0.6, 1.7)}
+
+
+def cost(task: Task) -> float:
+    """Estimated CPU cost of a trial (arbitrary units): episodes x step cap x COST."""
+    fraction, per_step = COST.get(task.spec.preset, (1.0, 1.0))
+    cap = task.spec.max_steps or 10000
+    return task.spec.episodes * cap * fraction * per_step
+
+
+def copy_trial(source: Task, task: Task) -> None:
+    """Give `task` the files of the finished trial `source` of an equal RunSpec (the run is
+    deterministic: running it again would write the same files). run.json is the source's
+    with this task's study, setting and trial, and `same_run_as` (the source folder, relative
+    to this one's). Written like a run: a temporary folder renamed when complete."""
+    tmp = task.folder + '.partial'
+    shutil.rmtree(tmp, ignore_errors=True)
+    os.makedirs(tmp)
+    for name in sorted(os.listdir(source.folder)):
+        if name != 'run.json':
+            shutil.copy2(os.path.join(source.folder, name), os.path.join(tmp, name))
+    with open(os.path.join(source.folder, 'run.json')) as f:
+        meta = json.load(f)
+    meta.update(study=task.study, setting=task.setting, trial=task.trial,
+                same_run_as=os.path.relpath(source.folder, task.folder))
+    with open(os.path.join(tmp, 'run.json'), 'w') as f:
+        json.dump(meta, f, indent=2, sort_keys=True)
+        f.write('\n')
+    shutil.rmtree(task.folder, ignore_errors=True)
+    os.replace(tmp, task.folder)
+
+
 def run_task(task: Task) -> tuple:
     """Run one trial into its folder; return (task, primitive steps, wall seconds)."""
     from aj_bringup.batch import timed_batch
@@ -106,11 +147,20 @@ class Progress:
         self.steps = 0
 
     def update(self, steps: int) -> None:
+        """A trial ran (`steps` primitive steps)."""
         self.done += 1
         self.finished_now += 1
         self.steps += steps
+        self._draw()
+
+    def copied(self) -> None:
+        """A trial was written as a copy of an equal one (no time of its own)."""
+        self.done += 1
+        self._draw()
+
+    def _draw(self) -> None:
         elapsed = time.monotonic() - self.start
-        left = (self.total - self.done) * elapsed / self.finished_now
+        left = (self.total - self.done) * elapsed / max(self.finished_now, 1)
         width = 30
         filled = int(width * self.done / max(self.total, 1))
         bar = '#' * filled + '.' * (width - filled)
@@ -152,7 +202,17 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
     out = out or default_out(target)
     tasks = plan(target, base, trials, out)
     todo = [task for task in tasks if not is_done(task)]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(todo) or 1))
+    # Equal specs run once: the first task of each spec (a finished one if there is one) is
+    # the source, the others are copies of it.
+    source, copies = {}, {}
+    for task in tasks:
+        if task.spec not in source or (is_done(task) and not is_done(source[task.spec])):
+            source[task.spec] = task
+    for task in todo:
+        if task is not source[task.spec]:
+            copies.setdefault(task.spec, []).append(task)
+    run = [task for task in todo if task is source[task.spec]]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(run) or 1))
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, 'experiment.json'), 'w') as f:
         json.dump({'target': target, 'episodes': episodes, 'trials': trials, 'seed': seed,
@@ -165,18 +225,30 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
               f'{workers} workers, output {out}', file=sys.stderr)
     progress = Progress(len(tasks), len(tasks) - len(todo), workers,
                         stream=sys.stderr if not quiet else open(os.devnull, 'w'))
-    # Longest first (flat and random episodes are the longest) packs the workers better.
-    cost = {'random': 3, 'flat': 2}
-    todo.sort(key=lambda t: -cost.get(t.spec.preset, 1))
+
+    def finished(task, steps) -> None:
+        progress.update(steps)
+        for copy in copies.pop(task.spec, []):
+            copy_trial(task, copy)
+            progress.copied()
+
+    for spec in list(copies):  # sources finished by an earlier, interrupted invocation
+        if is_done(source[spec]):
+            for copy in copies.pop(spec):
+                copy_trial(source[spec], copy)
+                progress.copied()
+    # Longest first (a stable sort: equal costs keep the plan's order) packs the workers
+    # better: the last trials to start are the short ones.
+    run.sort(key=lambda t: -cost(t))
     try:
         if workers == 1:
-            for task in todo:
-                progress.update(run_task(task)[1])
+            for task in run:
+                finished(task, run_task(task)[1])
         else:
             ctx = multiprocessing.get_context('spawn')
             with ctx.Pool(workers) as pool:
-                for _, steps, _ in pool.imap_unordered(run_task, todo):
-                    progress.update(steps)
+                for task, steps, _ in pool.imap_unordered(run_task, run):
+                    finished(task, steps)
     except KeyboardInterrupt:
         progress.close()
         print(f'interrupted: {progress.done}/{len(tasks)} trials kept in {out}; run the same '

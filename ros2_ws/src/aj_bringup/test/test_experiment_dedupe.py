@@ -1,0 +1,51 @@
+"""`aj experiment` runs equal RunSpecs once and copies the trial (issue 7), in every study."""
+
+import filecmp
+import json
+import os
+
+from aj_bringup.experiment import plan, run_experiment
+from aj_bringup.presets import RunSpec
+
+FILES = ('episodes.csv', 'collisions.csv', 'judge.csv')
+
+
+def test_all_runs_table3_row1_once_and_lists_it_in_both_studies(tmp_path):
+    out = str(tmp_path / 'all')
+    assert run_experiment('all', episodes=2, trials=1, max_steps=30, workers=1, out=out,
+                          report=False, quiet=True) == 0
+    shrl = os.path.join(out, 'table2', 'shrl', 'trial_1')
+    row1 = os.path.join(out, 'table3', 'row1', 'trial_1')
+    for name in FILES:
+        assert filecmp.cmp(os.path.join(shrl, name), os.path.join(row1, name), shallow=False)
+    with open(os.path.join(row1, 'run.json')) as f:
+        meta = json.load(f)
+    assert (meta['study'], meta['setting'], meta['trial']) == ('table3', 'row1', 1)
+    assert os.path.normpath(os.path.join(row1, meta['same_run_as'])) == os.path.normpath(shrl)
+    # the copy is what running row 1 on its own writes
+    alone = str(tmp_path / 'table3')
+    assert run_experiment('table3', episodes=2, trials=1, max_steps=30, workers=1, out=alone,
+                          report=False, quiet=True) == 0
+    for name in FILES:
+        assert filecmp.cmp(os.path.join(alone, 'row1', 'trial_1', name),
+                           os.path.join(row1, name), shallow=False)
+
+
+def test_resume_copies_from_a_source_finished_earlier(tmp_path):
+    out = str(tmp_path / 'all')
+    args = dict(episodes=1, trials=1, max_steps=20, workers=1, out=out, report=False,
+                quiet=True)
+    assert run_experiment('all', **args) == 0
+    row1 = os.path.join(out, 'table3', 'row1', 'trial_1')
+    before = open(os.path.join(row1, 'episodes.csv')).read()
+    os.remove(os.path.join(row1, 'run.json'))  # as if interrupted before the copy
+    assert run_experiment('all', **args) == 0
+    assert open(os.path.join(row1, 'episodes.csv')).read() == before
+    assert os.path.isfile(os.path.join(row1, 'run.json'))
+
+
+def test_only_equal_specs_share_a_trial():
+    tasks = plan('all', RunSpec(episodes=3, max_steps=50), 2, '/x')
+    specs = [t.spec for t in tasks]
+    assert len(tasks) == 1 + 3 * 2 + 8 * 2 + 2 * 2
+    assert len(set(specs)) == len(specs) - 2  # table2 shrl == table3 row1, two trials
