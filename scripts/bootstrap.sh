@@ -56,6 +56,11 @@ src_hash=$(cd "$ws/src" && {
 if [ ! -f "$ws/install/.aj-build-$src_hash" ]; then
   say "building ros2_ws with colcon (log: ros2_ws/log/last_build.txt)"
   mkdir -p "$ws/log"
+  # A source file deleted since the last build leaves dangling links in the build and install
+  # spaces (--symlink-install), on which colcon's copy step fails: drop them first.
+  for space in "$ws/build" "$ws/install"; do
+    [ -d "$space" ] && find "$space" -xtype l -delete
+  done
   (
     cd "$ws"
     export AMENT_PREFIX_PATH="$venv" CMAKE_PREFIX_PATH="$venv" PATH="$venv/bin:$PATH"
