@@ -3,7 +3,8 @@
 The same `aj experiment` machinery and `findings()` checks as the full study, on 2 trials of
 30 episodes (step cap 1500). Asserted: the orderings that hold on our setting (the judge lowers
 total and fast collisions below HRL; Table 3 row 8 has fewer fast collisions and more
-interjections than row 1; the root-level judge lowers battery depletions). The paper's "flat RL
+interjections than row 1). The root-level judge's effect on battery depletions is checked and
+reported with its numbers (it does not hold at full size). The paper's "flat RL
 collides far more than HRL" does not hold on our map (README, Results): the test asserts that
 the check reports it as not holding, with its numbers, rather than pretending.
 """
@@ -56,10 +57,17 @@ def test_row8_safest_and_interjects_most(study):
     assert totals(row8, 'interjections') > 1.3 * totals(row1, 'interjections')
 
 
-def test_root_judge_lowers_battery_depletions(study):
+def test_root_judge_finding_is_checked_with_its_numbers(study):
+    """Measured at 3 trials x 80 episodes (README, Results): 251 +- 21 depletions with the
+    root-level judge, 238 +- 38 without -- no difference. Small seeded studies fall either
+    way, so what is asserted is that the check is made and reported with both numbers."""
     on = totals(study / 'battery' / 'battery-on', 'battery_depletions')
     off = totals(study / 'battery' / 'battery-off', 'battery_depletions')
-    assert on < off, (on, off)
+    assert on > 0 and off > 0  # the battery runs down in both: there is something to compare
+    found = {f.name: f for f in findings(str(study / 'battery'))}
+    root = next(f for name, f in found.items() if 'battery depletions' in name)
+    assert f'battery-on {on:.1f}' in root.detail and f'battery-off {off:.1f}' in root.detail
+    assert root.holds == (on < off)  # PASS exactly when it holds (the checker's own rule)
 
 
 def test_findings_report_what_holds_and_what_does_not(study):
