@@ -253,6 +253,7 @@ class AgentNode(Node):
 
 def run(node_class, args=None) -> None:
     """The Jazzy entry point (STYLE.md), shared with every node: aj_sim.node_main.run (exit 2
-    with one line on a bad parameter)."""
-    node_main.run(node_class, args)  # rclpy.spin: SingleThreadedExecutor (the EventsExecutor
-    # of this rclpy does not fire timers in spin())
+    with one line on a bad parameter). Spins rclpy's EventsExecutor (with spin_once(); about
+    half the CPU time per message of the single-threaded executor, README "Benchmarks");
+    AJ_EXECUTOR=single switches back."""
+    node_main.run(node_class, args, executor='events')

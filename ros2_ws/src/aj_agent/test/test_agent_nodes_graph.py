@@ -90,10 +90,10 @@ def batch_episodes(agent, judged, battery, seed):
     return out
 
 
-def start_graph(tmp_path, agent, judged, battery, seed, domain):
+def start_graph(tmp_path, agent, judged, battery, seed, domain, episodes=EPISODES):
     levels = ('root', 'strategist', 'tactician') if agent == 'hrl' else (agent,)
     common = {'use_sim_time': True, 'seed': seed}
-    params = {'env': {'world': str(WORLD), 'episodes': EPISODES, 'mode': 'lockstep',
+    params = {'env': {'world': str(WORLD), 'episodes': episodes, 'mode': 'lockstep',
                       'seed': seed, 'max_steps': MAX_STEPS, 'battery': battery,
                       'start_subscribers': len(levels) + len(judged),
                       'lockstep_timeout': 20.0}}
@@ -174,6 +174,40 @@ def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case):
     assert len(graph) == EPISODES and all(steps > 0 for steps, _, _ in graph)
     batch = batch_episodes(agent, judged, battery, seed)
     assert [(s, pytest.approx(r), c) for s, r, c in graph] == batch
+    for name, log in logs.items():
+        assert 'Traceback' not in log, f'{name}: {log[-2000:]}'
+
+
+@pytest.mark.parametrize('signame', ['SIGINT', 'SIGTERM'])
+def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, signame):
+    """A stop signal while the messages flow (env, three learners, two judges; the agents on
+    the EventsExecutor, the judges on the single-threaded one): every process exits with 0 and
+    no traceback (rclpy's take_message used to fail now and then when a signal shut the
+    context down under the executor)."""
+    procs = start_graph(tmp_path, 'hrl', ('tactician', 'root'), True, 5,
+                        domain_id(60 + (signame == 'SIGTERM')), episodes=0)
+    try:
+        deadline = time.monotonic() + TIMEOUT
+        while time.monotonic() < deadline and len(env_episodes(
+                (tmp_path / 'env.log').read_text())) < 1:
+            dead = [n for n, (p, _) in procs.items() if p.poll() is not None]
+            assert not dead, f'{dead} exited: ' + ' | '.join(
+                (tmp_path / f'{n}.log').read_text()[-400:] for n in dead)
+            time.sleep(0.1)
+        assert env_episodes((tmp_path / 'env.log').read_text()), 'no episode finished'
+        for proc, _ in procs.values():
+            proc.send_signal(getattr(signal, signame))
+        codes = {}
+        for name, (proc, _) in procs.items():
+            try:
+                codes[name] = proc.wait(10.0)
+            except subprocess.TimeoutExpired:
+                codes[name] = 'still running 10 s after the signal'
+    finally:
+        stop(procs)
+    logs = {name: (tmp_path / f'{name}.log').read_text() for name in procs}
+    assert codes == {name: 0 for name in procs}, {n: logs[n][-1500:] for n in procs
+                                                   if codes[n] != 0}
     for name, log in logs.items():
         assert 'Traceback' not in log, f'{name}: {log[-2000:]}'
 

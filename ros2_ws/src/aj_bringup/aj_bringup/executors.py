@@ -5,24 +5,18 @@ its wait set in Python for every message it takes, which cost the recorder about
 time per tick (a dozen messages) and the runner 0.8 ms (two); the EventsExecutor takes them in
 C++ for about half of that. `AJ_EXECUTOR=single` forces the single-threaded executor.
 
-Spin it with `spin_once()` in a loop, as the env node does: this rclpy's
+The choice itself is `aj_sim.node_main.make_executor`, shared with the env, agent and judge
+nodes. Spin it with `spin_once()` in a loop, as the nodes do: this rclpy's
 `EventsExecutor.spin()` busy-loops without running callbacks, while `spin_once()` works.
 """
 
-import os
+from aj_sim import node_main
+from aj_sim.node_main import EXECUTOR_ENV  # noqa: F401 - re-exported
 
-#: Environment variable: 'single' forces rclpy's SingleThreadedExecutor.
-EXECUTOR_ENV = 'AJ_EXECUTOR'
+__all__ = ['EXECUTOR_ENV', 'make_executor']
 
 
 def make_executor(context=None):
     """An EventsExecutor on `context` (None: the default context), else, where this rclpy has
     none or $AJ_EXECUTOR is 'single', a SingleThreadedExecutor."""
-    if os.environ.get(EXECUTOR_ENV, 'events') != 'single':
-        try:
-            from rclpy.experimental import EventsExecutor
-            return EventsExecutor(context=context)
-        except (ImportError, AttributeError, RuntimeError):
-            pass
-    from rclpy.executors import SingleThreadedExecutor
-    return SingleThreadedExecutor(context=context)
+    return node_main.make_executor('events', context)

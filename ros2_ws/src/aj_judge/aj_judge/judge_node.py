@@ -255,7 +255,9 @@ class JudgeNode(Node):
 
 
 def main(args=None):
-    node_main.run(JudgeNode, args, name='judge')
+    # The single-threaded executor: this rclpy's EventsExecutor crashes at once on the node's
+    # SetBool service ("SystemError: null argument to internal routine"; fixed in rclpy 7.1.11).
+    node_main.run(JudgeNode, args, name='judge', executor='single')
 
 
 if __name__ == '__main__':

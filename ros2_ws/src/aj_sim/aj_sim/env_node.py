@@ -27,12 +27,9 @@ value stops the node at start-up with one `error:` line and exit code 2.
 """
 
 from dataclasses import dataclass, fields
-import os
 import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from aj_msgs.msg import EpisodeSummary, PrimitiveCommand, StepEvent
@@ -364,39 +361,10 @@ class EnvNode(Node):
                 self._publish_tick(info['step'])
 
 
-def make_executor():
-    """EventsExecutor where this rclpy has it (measured faster here), else single-threaded;
-    AJ_EXECUTOR=single forces the single-threaded one."""
-    if os.environ.get('AJ_EXECUTOR', 'events') != 'single':
-        try:
-            from rclpy.experimental import EventsExecutor
-            return EventsExecutor()
-        except (ImportError, AttributeError, RuntimeError):
-            pass
-    from rclpy.executors import SingleThreadedExecutor
-    return SingleThreadedExecutor()
-
-
 def main(args=None):
-    node = node_main.start(EnvNode, args, name='env')
-    executor = make_executor()
-    executor.add_node(node)
-    try:
-        # A spin_once loop: this rclpy's EventsExecutor.spin() busy-loops without running any
-        # callback, while spin_once() works (and is what SingleThreadedExecutor.spin() does).
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        try:
-            rclpy.try_shutdown()
-        except RuntimeError:
-            # rclpy's SIGINT handler shut the context down between try_shutdown's check and
-            # its rcl_shutdown (seen about once in 20 runs: exit code 1 after a clean run).
-            if rclpy.ok():
-                raise
+    # EventsExecutor (measured faster here) spun with spin_once(); AJ_EXECUTOR=single switches
+    # to the single-threaded one (aj_sim.node_main).
+    node_main.run(EnvNode, args, name='env', executor='events')
 
 
 if __name__ == '__main__':

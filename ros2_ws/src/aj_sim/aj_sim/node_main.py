@@ -13,23 +13,50 @@ one of ``must be in [low, high], got <value>``, ``must be one of a, b, got '<val
 ``expected <type>, got <value>`` or the config's own rule. :func:`run` is the whole Jazzy entry
 point (STYLE.md): start, spin, a clean shutdown on Ctrl-C / SIGTERM.
 
+Executors (:func:`make_executor`): a node spins rclpy's EventsExecutor unless it asks for the
+single-threaded one (``run(..., executor='single')``: the judge, whose SetBool service crashes
+this rclpy's EventsExecutor with "SystemError: null argument to internal routine"; rclpy 7.1.11
+has the fix) or ``AJ_EXECUTOR=single`` is set, which puts every node back on the
+single-threaded executor. The EventsExecutor takes messages in C++ and costs about half the CPU
+time per message (README, Benchmarks). Either is spun with ``spin_once()`` in a loop: this
+rclpy's ``EventsExecutor.spin()`` busy-loops without running callbacks.
+
+Shutdown: :func:`run` handles SIGINT and SIGTERM itself (rclpy's own signal handler is off): the
+signal only ends the spin loop, and the node is destroyed and the context shut down after it.
+rclpy's handler shuts the context down under a running executor instead, which now and then
+made ``take_message`` raise a RuntimeError (a traceback and exit status 1 after a good run).
+
 This module lives in aj_sim because every node package depends on aj_sim (aj_judge must not
 depend on aj_agent); the cores never import it (it imports rclpy).
 """
 
 from __future__ import annotations
 
+import os
 import re
+import signal
 import sys
+import threading
+import time
 from typing import Callable, Optional
 
 import rclpy
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 #: How a parameter's type is named in an error (by the type of its default).
+#: Environment variable: 'single' puts every node on rclpy's SingleThreadedExecutor.
+EXECUTOR_ENV = 'AJ_EXECUTOR'
+#: The executors a node can ask for.
+EXECUTORS = ('events', 'single')
+#: Signals that end :func:`run`'s spin loop (a clean shutdown).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: Longest a spin_once call blocks, i.e. the most a stop signal waits to be noticed [s].
+SPIN_PERIOD = 0.1
+
 KINDS = {float: 'a floating-point number (e.g. 1.0)', int: 'an integer', bool: 'true or false',
          str: 'a string', tuple: 'a list of numbers', list: 'a list of numbers'}
 
@@ -125,10 +152,29 @@ def refused(node, exc: ParameterError) -> ParameterError:
     return exc
 
 
-def start(node_class: Callable, args=None, name: Optional[str] = None):
+def make_executor(kind: str = 'events', context=None):
+    """An executor on ``context`` (None: the default one): the EventsExecutor for 'events'
+    (unless $AJ_EXECUTOR is 'single' or this rclpy has none), a SingleThreadedExecutor for
+    'single'."""
+    if kind not in EXECUTORS:
+        raise ValueError(f'executor: must be one of {", ".join(EXECUTORS)}, got {kind!r}')
+    if kind == 'events' and os.environ.get(EXECUTOR_ENV, 'events') != 'single':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor(context=context)
+        except (ImportError, AttributeError, RuntimeError):
+            pass
+    return SingleThreadedExecutor(context=context)
+
+
+def start(node_class: Callable, args=None, name: Optional[str] = None,
+          signal_handlers: bool = True):
     """rclpy.init and build the node; on a ParameterError print its one line on stderr and
-    exit with status 2 (``name``: the node's name if the error does not carry one)."""
-    rclpy.init(args=args)
+    exit with status 2 (``name``: the node's name if the error does not carry one).
+    ``signal_handlers``: install rclpy's SIGINT/SIGTERM handlers (False: the caller has its
+    own, as :func:`run`)."""
+    options = SignalHandlerOptions.ALL if signal_handlers else SignalHandlerOptions.NO
+    rclpy.init(args=args, signal_handler_options=options)
     try:
         return node_class()
     except ParameterError as exc:
@@ -138,20 +184,41 @@ def start(node_class: Callable, args=None, name: Optional[str] = None):
         sys.exit(2)
 
 
-def run(node_class: Callable, args=None, spin: Optional[Callable] = None,
-        name: Optional[str] = None) -> None:
-    """The Jazzy entry point (STYLE.md): :func:`start`, spin (``rclpy.spin`` unless given),
-    a clean shutdown on Ctrl-C or an external shutdown."""
-    node = start(node_class, args, name)
+def _shutting_down(wait: float = 1.0) -> bool:
+    """Whether the default context is (or, within ``wait`` s, gets) shut down: rcl_shutdown
+    tears rmw down before it marks the context invalid, so a take can fail while rclpy.ok()
+    is still true."""
+    deadline = time.monotonic() + wait
+    while rclpy.ok():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def run(node_class: Callable, args=None, name: Optional[str] = None,
+        executor: str = 'events') -> None:
+    """The Jazzy entry point (STYLE.md): :func:`start`, spin (``executor``: 'events' or
+    'single', see :func:`make_executor`) until SIGINT, SIGTERM or an external shutdown, then
+    destroy the node and shut the context down; no traceback on any of those."""
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in STOP_SIGNALS}
+    node = start(node_class, args, name, signal_handlers=False)
+    spinner = make_executor(executor)
+    spinner.add_node(node)
     try:
-        (spin or rclpy.spin)(node)
+        while not stop.is_set() and rclpy.ok():
+            spinner.spin_once(timeout_sec=SPIN_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        # A signal shut the context down while the executor was taking a message (this rclpy
-        # then fails inside take_message): a shutdown like the others, not a crash.
-        if rclpy.ok():
+        # The context was shut down under the executor (by something other than our signals,
+        # e.g. rclpy.shutdown() elsewhere): a shutdown like the others, not a crash.
+        if not _shutting_down():
             raise
     finally:
+        spinner.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
