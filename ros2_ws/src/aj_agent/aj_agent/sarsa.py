@@ -87,6 +87,10 @@ class Sarsa:
         self.n_states = int(n_states)
         self.n_actions = int(n_actions)
         self.q = np.full((self.n_states, self.n_actions), float(self.config.q_init))
+        # The updates read and write single entries through a flat view of the same memory:
+        # plain floats, the same IEEE arithmetic as numpy scalars, without their overhead. The
+        # table is only ever written in place (load: q[...] = ...), so the view stays valid.
+        self._flat = memoryview(self.q).cast('B').cast('d')
         #: Greedy evaluation mode: epsilon 0 and no learning.
         self.greedy = False
         self._alpha = float(config.alpha)
@@ -98,9 +102,12 @@ class Sarsa:
         """An action of maximal Q in state s (among ``allowed``, if given); ties broken at
         random (one draw, only if tied)."""
         row = self.q[s].tolist()  # plain floats: faster than numpy for a handful of actions
-        actions = range(self.n_actions) if allowed is None else allowed
-        best = max(row[a] for a in actions)
-        ties = [a for a in actions if row[a] == best]
+        if allowed is None:
+            best = max(row)
+            ties = [a for a, value in enumerate(row) if value == best]
+        else:
+            best = max(row[a] for a in allowed)
+            ties = [a for a in allowed if row[a] == best]
         if len(ties) == 1:
             return int(ties[0])
         return int(ties[self.rng.integers(len(ties))])
@@ -127,11 +134,12 @@ class Sarsa:
         """One SARSA update (Eq. 3); a terminal transition bootstraps on nothing."""
         if self.greedy:
             return
-        q, alpha, gamma = self.q, self._alpha, self._gamma
+        q, alpha, gamma, n = self._flat, self._alpha, self._gamma, self.n_actions
+        sa = s * n + a  # q[s, a]
         if terminal:
-            q[s, a] += alpha * (r - q[s, a])
+            q[sa] += alpha * (r - q[sa])
         else:
-            q[s, a] += alpha * (r + gamma * q[s2, a2] - q[s, a])  # Eq. 3
+            q[sa] += alpha * (r + gamma * q[s2 * n + a2] - q[sa])  # Eq. 3
 
     def smdp_update(self, s: int, o: int, discounted_reward: float, duration: int, s2: int,
                     o2: int, terminal: bool = False) -> None:
@@ -142,11 +150,12 @@ class Sarsa:
         """
         if self.greedy:
             return
-        q, alpha, gamma = self.q, self._alpha, self._gamma
+        q, alpha, gamma, n = self._flat, self._alpha, self._gamma, self.n_actions
+        so = s * n + o  # q[s, o]
         if terminal:
-            q[s, o] += alpha * (discounted_reward - q[s, o])
+            q[so] += alpha * (discounted_reward - q[so])
         else:
-            q[s, o] += alpha * (discounted_reward + gamma ** duration * q[s2, o2] - q[s, o])
+            q[so] += alpha * (discounted_reward + gamma ** duration * q[s2 * n + o2] - q[so])
 
     def truncated_update(self, s: int, a: int, r: float, s2: int, duration: int = 1) -> None:
         """Update for a transition after which the learner does not act (a step cap).
@@ -156,8 +165,9 @@ class Sarsa:
         """
         if self.greedy:
             return
-        q, alpha = self.q, self._alpha
-        q[s, a] += alpha * (r + self._gamma ** duration * self.value(s2) - q[s, a])
+        q, alpha = self._flat, self._alpha
+        sa = s * self.n_actions + a  # q[s, a]
+        q[sa] += alpha * (r + self._gamma ** duration * self.value(s2) - q[sa])
 
     def learn(self, s: int, executed: int, proposed: int, r: float, s2: int,
               a2: Optional[int], terminal: bool = False, duration: int = 1) -> None:

@@ -18,6 +18,8 @@ import os
 
 import numpy as np
 
+from aj_sim.env import f32 as _f32
+
 EPISODE_COLUMNS = ('episode', 'steps', 'return', 'collisions', 'fast_collisions',
                    'interjections', 'battery_depletions', 'reached_goal')
 COLLISION_COLUMNS = ('episode', 'tick', 'speed')
@@ -28,8 +30,35 @@ V_SAFE = 2.5
 
 
 def f32(value: float) -> float:
-    """Round a float through float32, the precision the messages carry."""
-    return float(np.float32(value))
+    """Round a float through float32, the precision the messages carry (the env core's
+    rounding, aj_sim.env.f32: the same value as float(numpy.float32(value)))."""
+    return _f32(value)
+
+
+class _Ticks:
+    """A set of ticks: one byte per tick in a growable bytearray (non-negative ticks), a set
+    for anything else. A run records every tick it sees, 1.5 million in a long trial."""
+
+    __slots__ = ('_seen', '_other')
+
+    def __init__(self):
+        self._seen = bytearray()
+        self._other = set()
+
+    def add(self, tick: int) -> bool:
+        """Record `tick`; False if it was recorded before."""
+        seen = self._seen
+        if tick < 0:
+            if tick in self._other:
+                return False
+            self._other.add(tick)
+            return True
+        if tick >= len(seen):
+            seen.extend(bytes(max(tick + 1 - len(seen), len(seen), 64)))
+        if seen[tick]:
+            return False
+        seen[tick] = 1
+        return True
 
 
 def level_name(level) -> str:
@@ -82,7 +111,9 @@ class RunMetrics:
         self._judge: dict[tuple[int, str], _JudgeEpisode] = {}
         #: level -> state key -> first episode the key was judged in
         self._judge_first: dict[str, dict] = {}
-        self._seen: set = set()
+        #: ticks counted per episode (steps) and per (level, episode) (verdicts)
+        self._seen_steps: dict[int, _Ticks] = {}
+        self._seen_verdicts: dict[tuple[str, int], _Ticks] = {}
 
     def _row(self, episode: int) -> EpisodeRow:
         row = self.episodes.get(episode)
@@ -94,9 +125,11 @@ class RunMetrics:
         """Count one step event (tick k reports the transition k-1 -> k)."""
         row = self._row(int(step.episode))
         tick = int(step.tick)
-        if (row.episode, tick) in self._seen:
+        seen = self._seen_steps.get(row.episode)
+        if seen is None:
+            seen = self._seen_steps[row.episode] = _Ticks()
+        if not seen.add(tick):
             return  # a step event received again (re-send, late-match history) counts once
-        self._seen.add((row.episode, tick))
         if tick == 0:
             return
         row.steps += 1
@@ -119,10 +152,11 @@ class RunMetrics:
         decision per level, episode and tick."""
         level = level_name(level)
         episode = int(verdict.episode)
-        key = (level, episode, int(verdict.tick))
-        if key in self._seen:
+        seen = self._seen_verdicts.get((level, episode))
+        if seen is None:
+            seen = self._seen_verdicts[level, episode] = _Ticks()
+        if not seen.add(int(verdict.tick)):
             return  # received again (late-match history): counts once
-        self._seen.add(key)
         stats = self._judge.setdefault((episode, level), _JudgeEpisode())
         stats.decisions += 1
         stats.probability_sum += f32(verdict.probability)

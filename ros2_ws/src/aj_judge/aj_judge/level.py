@@ -77,7 +77,9 @@ LEVEL_DEFAULTS = {
 
 
 def _is_int(value) -> bool:
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    # type() is int first: the ABC check costs about ten times more, on every proposal
+    return type(value) is int or (isinstance(value, numbers.Integral)
+                                  and not isinstance(value, bool))
 
 
 class LevelJudge:
