@@ -13,11 +13,14 @@ Actors
 
 Design choices the paper leaves open (values are the defaults of the config dataclasses)
 =====================================================================================
-* **Tactician.** One Q table per strategy (Up, Right, Down, Left) over the discretised (ranges,
-  velocity) of :class:`aj_agent.discretise.MotionDiscretiser` (2025 states x 4 primitives). It
+* **Tactician.** One Q table per strategy (Up, Right, Down, Left) over the motion state in the
+  strategy's frame (``frame: strategy``, :class:`aj_agent.discretise.StrategyFrameDiscretiser`:
+  ranges ahead / right / left, velocity along / across, 675 states x 4 primitives; ``frame:
+  world`` is the paper-literal (4 ranges, vx, vy) of ``MotionDiscretiser``, 2025 states). It
   enacts the active strategy with primitive actions. A strategy terminates (Section IV.B: "when
   the agent is stationary near a wall") with REASON_SUBGOAL when the range in the strategy's
-  direction is Critical (< 1.0 m) AND the speed is below ``stationary_speed`` (0.3 m/s); with
+  direction is Critical (< 1.0 m) AND the velocity toward that wall is below
+  ``stationary_speed`` (0.3 m/s; ``stationary_along: false``: the speed); with
   REASON_STEP_CAP after ``step_cap`` (30) ticks; with REASON_EPISODE_END when the episode ends.
   Learning signal: the env's primitive reward (-1 per tick, -10 per bounce, 0 at the goal) plus
   a pseudo-reward ``subgoal_reward`` (+20) on reaching the subgoal. Reaching the subgoal (or the
@@ -27,7 +30,9 @@ Design choices the paper leaves open (values are the defaults of the config data
   about -1/(1 - gamma) = -10 and the tactician could not tell approaching from wandering), and
   the +20 lets the subgoal stand out from the -1/(1 - gamma) floor. Measured in a 4 x 12 m
   shuttle after 2000 strategies: subgoal reached in 82 % of strategies with exploration, 100 %
-  and 0.02 bounces per strategy greedy (without the pseudo-reward: 44 %).
+  and 0.02 bounces per strategy greedy (without the pseudo-reward: 44 %). Tables start at
+  ``q_init`` -30 (flat SARSA: -20), near -1/(1 - gamma): a learner then keeps to the actions it
+  has tried instead of trying every action of every state first (README, "Learning").
 * **Recharge strategy** (option RECHARGE = 4): a fixed policy (:func:`recharge_action`) that
   flies to the recharge point along the recharge vector: a per-axis target speed toward the
   point (``recharge_gain`` * distance, at most ``recharge_speed``), thrust on the axis whose
@@ -92,15 +97,13 @@ import numpy as np
 
 from aj_agent.discretise import (CRITICAL, MotionDiscretiser, RootDiscretiser,
                                  StrategistDiscretiser, StrategyFrameDiscretiser,
-                                 from_settings)
+                                 UNIT, from_settings)
 from aj_agent.sarsa import Sarsa, SarsaConfig, load_tables, save_tables
 from aj_judge.judge import Proposal
 from aj_sim.directions import DIRECTIONS, DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP
 
 #: State frames of the tactician's tables (TacticianConfig.frame).
 FRAMES = ('world', 'strategy')
-#: Unit vectors of UP, RIGHT, DOWN, LEFT [-].
-_UNIT = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
 
 # aj_msgs/OptionChoice constants (mirrored; the cores do not import message types).
 LEVEL_ROOT, LEVEL_STRATEGIST, LEVEL_TACTICIAN = 0, 1, 2
@@ -492,7 +495,7 @@ def subgoal_holds(strategy: int, obs, critical_range: float, stationary_speed: f
         return False
     vx, vy = obs.velocity
     if along:
-        ux, uy = _UNIT[strategy]
+        ux, uy = UNIT[strategy]
         return abs(vx * ux + vy * uy) < stationary_speed
     return math.hypot(vx, vy) < stationary_speed
 

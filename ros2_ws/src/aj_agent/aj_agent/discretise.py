@@ -192,8 +192,8 @@ class MotionDiscretiser(Discretiser):
         return index, key
 
 
-#: Unit vectors of the directions UP, RIGHT, DOWN, LEFT (aj_sim.directions order).
-_UNIT = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
+#: Unit vectors of the directions UP, RIGHT, DOWN, LEFT (aj_sim.directions order) [-].
+UNIT = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
 
 
 class StrategyFrameDiscretiser(MotionDiscretiser):
@@ -223,7 +223,7 @@ class StrategyFrameDiscretiser(MotionDiscretiser):
         ranges = obs.ranges
         ahead, right, left = (b(ranges[strategy]), b(ranges[(strategy + 1) % 4]),
                               b(ranges[(strategy + 3) % 4]))
-        ux, uy = _UNIT[strategy]
+        ux, uy = UNIT[strategy]
         vx, vy = obs.velocity
         along = vb.bin(vx * ux + vy * uy)
         across = vb.bin(vx * uy - vy * ux)  # component toward the right of the strategy
@@ -371,7 +371,8 @@ def describe(discretiser: Discretiser) -> dict:
     return {**discretiser.settings(), 'n_states': discretiser.n_states}
 
 
-__all__ = ['Bins', 'SignedBins', 'MotionDiscretiser', 'StrategyFrameDiscretiser',
+__all__ = ['UNIT', 'Bins', 'SignedBins', 'MotionDiscretiser',
+           'StrategyFrameDiscretiser',
            'StrategistDiscretiser', 'RootDiscretiser',
            'range_bins', 'numbered', 'recharge_direction', 'from_settings', 'describe',
            'RANGE_LABELS', 'VELOCITY_LABELS', 'CRITICAL']
