@@ -50,7 +50,7 @@ def one_error_line(out: subprocess.CompletedProcess) -> str:
 # -- parameters -------------------------------------------------------------------------------
 
 #: The one line every node prints for a refused parameter (aj_sim.node_main), the recorder
-#: aside (aj_bringup.recorder_node keeps its own form: `error: recorder: <rclpy's reason>`).
+#: included.
 PARAMETER_ERROR = re.compile(r"^error: (?P<node>[\w/]+): parameter '(?P<name>\w+)': "
                              r'(?P<reason>.+)$')
 
@@ -63,7 +63,7 @@ PARAMETER_ERROR = re.compile(r"^error: (?P<node>[\w/]+): parameter '(?P<name>\w+
     ('aj_agent', 'flat', 'gamma:=2.0', 'must be in [0, 1], got 2.0'),
     ('aj_agent', 'random', 'seed:=-3', 'must be in [0, 2147483647], got -3'),
     ('aj_judge', 'judge', 'phi:=-0.5', 'must be in [0, 1], got -0.5'),
-    ('aj_bringup', 'recorder', 'queue_depth:=0', 'out of range'),
+    ('aj_bringup', 'recorder', 'queue_depth:=0', 'must be in [1, 100000], got 0'),
 ])
 def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, package, name,
                                                       param, reason):
@@ -71,9 +71,7 @@ def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, pack
     out = run_node(package, name, param, *extra)
     assert out.returncode == 2, out
     line = one_error_line(out)
-    assert param.split(':=')[0] in line and reason in line, line
-    if name != 'recorder':
-        assert line == f"error: {name}: parameter '{param.split(':=')[0]}': {reason}", line
+    assert line == f"error: {name}: parameter '{param.split(':=')[0]}': {reason}", line
     assert not (tmp_path / 'bag').exists()  # the recorder refused before it opened a bag
 
 
@@ -90,6 +88,9 @@ def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, pack
     ('aj_judge', 'judge', 'level:=pilot', "must be one of tactician, strategist, root, got "
                                           "'pilot'"),
     ('aj_judge', 'judge', 'phi:=1.0', 'forgiveness factor must satisfy 0 < phi < 1, got 1.0'),
+    ('aj_bringup', 'recorder', 'time_source:=cpu', "must be one of sim, wall, got 'cpu'"),
+    ('aj_bringup', 'recorder', 'namespace:=aj', "must be absolute (start with /), got 'aj'"),
+    ('aj_bringup', 'recorder', 'topics:=5', "expected a list of strings, got '5' (integer)"),
 ])
 def test_a_refused_parameter_is_one_line_of_one_form_naming_node_parameter_reason(
         ros_domain, package, name, param, reason):

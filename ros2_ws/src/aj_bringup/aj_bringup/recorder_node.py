@@ -17,8 +17,10 @@ Flush policy (aj_bringup.bag.BagWriter): the open chunk is written and the file 
 `flush_messages` messages or `flush_period` s (wall) with a message pending, whichever comes
 first; a SIGKILL loses at most that (`aj bag reindex` recovers the rest). SIGINT and SIGTERM close
 the bag properly (summary, footer, metadata.yaml) and log the messages written per topic.
-A bad parameter value prints one line `error: ...` and exits with code 2 (an unknown parameter
-name only gets a warning: parameter files may hand every node a wildcard section).
+A bad parameter value prints one line `error: recorder: parameter '<name>': <reason>` (the form
+of every node, aj_sim.node_main) and exits with code 2; a bag that cannot be created prints
+`error: recorder: <reason>`, also exit 2. An unknown parameter name only gets a warning:
+parameter files may hand every node a wildcard section.
 """
 
 from __future__ import annotations
@@ -36,7 +38,6 @@ import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -44,6 +45,8 @@ from rclpy.signals import SignalHandlerOptions
 from aj_bringup import qos as aj_qos
 from aj_bringup.bag import MAX_CHUNK_SIZE, BagError, BagWriter, leading_stamp_ns
 from aj_bringup.executors import make_executor
+from aj_sim import node_main
+from aj_sim.node_main import ParameterError, refused
 
 CLOCK_TOPIC = '/clock'
 ROSOUT_TOPIC = '/rosout'
@@ -76,7 +79,8 @@ PARAMETERS = {
                _plain("only these topics (relative names resolve against namespace); ['']: all",
                      ParameterType.PARAMETER_STRING_ARRAY)),
     'rosout': (False, _plain('also record /rosout', ParameterType.PARAMETER_BOOL)),
-    'time_source': ('sim', _plain("record time: 'sim' (newest /clock) or 'wall'")),
+    'time_source': ('sim', _plain("record time: 'sim' (newest /clock) or 'wall'"),
+                    TIME_SOURCES),
     'discovery_period': (0.5, _float('topic discovery poll period (wall) [s]', 0.05, 10.0)),
     'flush_messages': (500, _int('write the open chunk after this many messages [-]', 1,
                                  1_000_000)),
@@ -99,21 +103,23 @@ class Recorder(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('recorder', **kwargs)
-        for name, (default, descriptor) in PARAMETERS.items():
-            self.declare_parameter(name, default, descriptor)
+        try:
+            p = {name: node_main.declare(self, name, spec[0], parameter_descriptor=spec[1],
+                                         limits=spec[2] if len(spec) > 2 else None)
+                 for name, spec in PARAMETERS.items()}
+            namespace = p['namespace'] or (self.get_namespace()
+                                           if self.get_namespace() != '/' else '/aj')
+            if not namespace.startswith('/'):
+                raise ParameterError('namespace', 'must be absolute (start with /), got '
+                                     f'{namespace!r}')
+        except ParameterError as exc:
+            raise refused(self, exc) from None
         # An unknown name is most likely a typo; only a warning, because a parameter file's
         # wildcard section (/**) legitimately hands every node parameters it does not use.
         known = set(PARAMETERS) | {'use_sim_time', 'start_type_description_service'}
         for name in sorted(set(getattr(self, '_parameter_overrides', {})) - known):
             self.get_logger().warn(f'unknown parameter {name!r} ignored (known: '
                                    f'{", ".join(sorted(PARAMETERS))})')
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
-        if p['time_source'] not in TIME_SOURCES:
-            raise ValueError(f"time_source: must be 'sim' or 'wall', got {p['time_source']!r}")
-        namespace = p['namespace'] or (self.get_namespace()
-                                       if self.get_namespace() != '/' else '/aj')
-        if not namespace.startswith('/'):
-            raise ValueError(f'namespace: must be absolute (start with /), got {namespace!r}')
         self._namespace = namespace.rstrip('/') or '/'
         topics = [t for t in (p['topics'] or []) if t]
         self._topics = {self._resolve(t) for t in topics} if topics else None
@@ -267,7 +273,11 @@ def main(args=None) -> int:
         signal.signal(sig, lambda *_: stop.set())
     try:
         node = Recorder()
-    except (ParameterException, ValueError, BagError) as err:
+    except ParameterError as err:  # one line of the form every node uses (aj_sim.node_main)
+        sys.stderr.write(err.line('recorder') + '\n')
+        rclpy.try_shutdown()
+        return 2
+    except BagError as err:
         sys.stderr.write(f'error: recorder: {_error_line(err)}\n')
         rclpy.try_shutdown()
         return 2

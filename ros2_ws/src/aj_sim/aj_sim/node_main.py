@@ -113,6 +113,14 @@ def _limits_text(d: ParameterDescriptor) -> Optional[str]:
     return None
 
 
+def _kind(default) -> str:
+    """How the type of a parameter with this default is named in an error."""
+    if isinstance(default, (list, tuple)) and default and all(isinstance(v, str)
+                                                              for v in default):
+        return 'a list of strings'
+    return KINDS[type(default)]
+
+
 def declare(node, name: str, default, description: str = '', limits=None, read_only=True,
             parameter_descriptor: Optional[ParameterDescriptor] = None, **extra):
     """Declare one parameter and return its value; ParameterError (one line) on a wrong type,
@@ -125,7 +133,7 @@ def declare(node, name: str, default, description: str = '', limits=None, read_o
     except InvalidParameterTypeException as exc:
         got = re.search(r"to '(.*)' of type '(\w+)'", str(exc))
         got = f", got '{got.group(1)}' ({got.group(2).lower()})" if got else ''
-        raise ParameterError(name, f'expected {KINDS[type(default)]}{got}') from None
+        raise ParameterError(name, f'expected {_kind(default)}{got}') from None
     except InvalidParameterValueException as exc:
         got = re.search(r'value: (.*?):', str(exc)) or re.search(r'value \((.*?)\)', str(exc))
         got = f', got {got.group(1)}' if got else ''
