@@ -14,7 +14,9 @@ Two worlds of aj_sim/config/worlds:
   steps after 60 episodes. Flat SARSA's greedy policy over (ranges, velocity) cannot tell the
   rooms apart and settles into safe loops (few bounces, step cap); the strategist's state
   (coarse ranges + previous strategy) is too aliased to learn the seven-strategy route in 60
-  episodes. Kept as a strict expected failure (README, "Learning on the building").
+  episodes. Kept as a strict expected failure (README, design notes, "Learning"). Given the
+  recharge point's bearing as its state (``landmark.yaml``), the strategist does learn the
+  route: the hierarchy then needs about half the steps after 150 episodes (asserted).
 
 The paper's "HRL collides far less than flat RL" is a strict expected failure on both worlds:
 with the same pessimistic start as the hierarchy's tables, flat SARSA learns to keep off the
@@ -84,6 +86,26 @@ def test_both_collide_less_per_step_at_the_end_in_the_building(building, preset)
     rows = building[preset]
     assert per_step(rows, LAST) < 0.7 * per_step(rows, FIRST), (preset, per_step(rows, FIRST),
                                                                 per_step(rows, LAST))
+
+
+def test_hierarchy_with_the_landmark_needs_clearly_fewer_steps_in_the_building(tmp_path):
+    """The default building, landmark.yaml (the strategist sees the recharge point's bearing):
+    3 trials x 150 episodes, step cap 3000 (measured: about 1,980 -> 990 steps, first 15 vs
+    last 15 episodes, mean over trials)."""
+    from aj_bringup.experiment import run_experiment
+    landmark = Path(__file__).resolve().parents[1] / 'config' / 'landmark.yaml'
+    out = tmp_path / 'hrl'
+    assert run_experiment('hrl', episodes=150, trials=3, seed=1, workers=2, max_steps=3000,
+                          agent_config=str(landmark), out=str(out), report=False,
+                          quiet=True) == 0
+    first, last = [], []
+    for k in (1, 2, 3):
+        lines = (out / f'trial_{k}' / 'episodes.csv').read_text().splitlines()
+        column = lines[0].split(',').index('steps')
+        steps = [int(line.split(',')[column]) for line in lines[1:]]
+        first.append(np.mean(steps[:15]))
+        last.append(np.mean(steps[-15:]))
+    assert np.mean(last) < 0.6 * np.mean(first), (first, last)
 
 
 @pytest.mark.xfail(strict=True, reason='measured: in the building neither learner needs fewer '
