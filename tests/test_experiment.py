@@ -68,3 +68,17 @@ def test_interrupted_experiment_keeps_finished_trials_and_resumes(tmp_path):
     for k in range(1, 7):
         assert filecmp.cmp(out / f'trial_{k}' / 'episodes.csv',
                            straight / f'trial_{k}' / 'episodes.csv', shallow=False), k
+
+
+def test_resuming_with_other_settings_is_refused(tmp_path):
+    out = tmp_path / 'exp'
+    kw = dict(trials=2, seed=3, max_steps=200, workers=1, report=False, quiet=True)
+    assert run_experiment('flat', episodes=2, out=str(out), **kw) == 0
+    args = [sys.executable, '-m', 'aj_bringup.cli', 'experiment', 'flat', '--trials', '2',
+            '--seed', '3', '--max-steps', '200', '--episodes', '3', '--out', str(out)]
+    refused = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2, refused.stderr
+    line = refused.stderr.strip().splitlines()[-1]
+    assert line.startswith('error: ') and 'trial_1: holds a trial run with episodes 2' in line
+    assert 'asks for 3' in line and 'Traceback' not in refused.stderr
+    assert run_experiment('flat', episodes=2, out=str(out), **kw) == 0  # same flags: resumes

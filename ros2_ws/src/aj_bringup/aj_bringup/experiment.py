@@ -86,6 +86,28 @@ def is_done(task: Task) -> bool:
     return os.path.isfile(os.path.join(task.folder, 'run.json'))
 
 
+#: The run.json fields that define a trial; a resumed experiment must ask for the same ones.
+DEFINING = ('preset', 'episodes', 'seed', 'judged_levels', 'judge_row', 'battery', 'world',
+            'max_steps', 'agent_config')
+
+
+def check_resumable(task: Task) -> None:
+    """Raise ValueError if the finished trial in task.folder was run with other settings than
+    the task asks for (resuming would mix two experiments in one folder)."""
+    path = os.path.join(task.folder, 'run.json')
+    try:
+        with open(path) as f:
+            recorded = json.load(f)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f'{path}: cannot read the finished trial: {exc}') from None
+    wanted = task.spec.meta()
+    for key in DEFINING:
+        if key in recorded and recorded[key] != wanted[key]:
+            raise ValueError(f'{task.folder}: holds a trial run with {key} {recorded[key]!r}, '
+                             f'this experiment asks for {wanted[key]!r}; resume with the '
+                             f'same flags or give another --out')
+
+
 #: Rough relative CPU cost of a trial per episode and step cap, for the longest-first order:
 #: (fraction of the step cap an episode runs, cost of a step relative to flat's). Random and
 #: flat rarely reach the goal in the default building; the hierarchy does in about half the
@@ -187,7 +209,8 @@ def default_out(target: str) -> str:
 def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int = 1,
                    workers: int | None = None, judge_row: int = 1, battery: bool = False,
                    world: str | None = None, max_steps: int | None = None,
-                   agent_config: str | None = None, out: str | None = None, report: bool = True, quiet: bool = False) -> int:
+                   agent_config: str | None = None, out: str | None = None,
+                   report: bool = True, quiet: bool = False) -> int:
     """Run (or resume) an experiment and write its report; return the exit status."""
     if target not in STUDIES and target not in PRESETS:
         raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
@@ -201,6 +224,9 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
         base.validate()
     out = out or default_out(target)
     tasks = plan(target, base, trials, out)
+    for task in tasks:
+        if is_done(task):
+            check_resumable(task)
     todo = [task for task in tasks if not is_done(task)]
     # Equal specs run once: the first task of each spec (a finished one if there is one) is
     # the source, the others are copies of it.
