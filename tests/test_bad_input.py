@@ -165,7 +165,7 @@ def _commander():
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from aj_msgs.msg import PrimitiveCommand
-    from aj_sim import qos
+    from aj_sim import ros_qos as qos
     context = Context()
     rclpy.init(context=context, args=['--ros-args', '-r', '__ns:=/aj'])
     node = rclpy.create_node('bad_commander', context=context)

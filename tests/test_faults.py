@@ -300,7 +300,7 @@ def _late_listener():
     from rclpy.executors import SingleThreadedExecutor
     from aj_msgs.msg import StepEvent
     from visualization_msgs.msg import MarkerArray
-    from aj_sim import qos
+    from aj_sim import ros_qos as qos
     context = Context()
     rclpy.init(context=context, args=['--ros-args', '-r', '__ns:=/aj'])
     node = rclpy.create_node('late_listener', context=context)

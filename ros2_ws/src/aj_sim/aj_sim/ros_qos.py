@@ -1,5 +1,8 @@
 """QoS profiles of the graph's topics, chosen on purpose and named in one place (STYLE.md).
 
+Node configuration, not core: it imports rclpy, which the cores of aj_sim (world, dynamics,
+sensors, env, ...) never do; only the nodes and aj_bringup's recorder and replay import it.
+
 - `COMMAND` (`cmd`, every `<level>/proposed`, `<level>/verdict`, `strategy`, `root_option`) and
   `EVENT` (`step`, `episode`, `<level>/status`): reliable, keep last 1000, *transient local*.
   Every decision message counts in lockstep, and DDS discovery between two processes can take
