@@ -31,8 +31,9 @@ from graphkit import AjRun, Graph, aj, child_env, env_summary, episodes, figures
 pytestmark = pytest.mark.graph
 
 SEED = 7
-#: More episodes than a fault run lives: the kill always lands in a running episode.
-EPISODES = 10
+#: More episodes than a fault run lives: the kill always lands in a running episode (30 x 100
+#: ticks last about 10 s at 300 ticks/s; 10 episodes ended before the recorder kill at times).
+EPISODES = 30
 MAX_STEPS = 100
 RUN = ['shrl', '--episodes', EPISODES, '--seed', SEED, '--max-steps', MAX_STEPS]
 #: The recorder's default flush policy (aj_bringup.recorder_node): messages, wall seconds.
@@ -42,7 +43,7 @@ RECEIVED = re.compile(r'^runner: (\d+) step events \(last: episode (\d+), tick (
 
 @pytest.fixture(scope='module')
 def twin(tmp_path_factory):
-    """episodes.csv rows of the in-process run of the same spec (seed 7, 10 x 100 steps)."""
+    """episodes.csv rows of the in-process run of the same spec (seed 7, 30 x 100 steps)."""
     out = tmp_path_factory.mktemp('twin')
     result = aj('experiment', *RUN, '--trials', 1, '--workers', 1, '--out', out)
     assert result.returncode == 0, result.stdout + result.stderr
