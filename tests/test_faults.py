@@ -248,11 +248,17 @@ def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, name):
         # env must not hold another command
         assert wait_until(lambda: run.log(name).count(f'{name}: seed') >= 2, 30)
         assert wait_until(lambda: 'resumed at episode' in run.log(name), 30), run.log(name)
-        time.sleep(1.0)
-        held = len(re.findall('holding the last command', run.log('env')))
-        episodes_then = len(re.findall(r'^episode \d+/', run.output, re.M))
-        time.sleep(2.0)
-        held_later = len(re.findall('holding the last command', run.log('env')))
+        # Its level's peers (the judge above all) may take a moment more to match the new
+        # node; then the env must stop holding: the count stays put over a 2 s window (looked
+        # for during at most 30 s; the graph runs about 250 ticks/s, so a held tick would show).
+        deadline = time.monotonic() + 30
+        while True:
+            held = len(re.findall('holding the last command', run.log('env')))
+            episodes_then = len(re.findall(r'^episode \d+/', run.output, re.M))
+            time.sleep(2.0)
+            held_later = len(re.findall('holding the last command', run.log('env')))
+            if held_later == held or time.monotonic() > deadline:
+                break
         # and the run goes on: another episode ends (or the run has finished)
         goes_on = wait_until(lambda: run.proc.poll() == 0 or len(
             re.findall(r'^episode \d+/', run.output, re.M)) > episodes_then, 60)
