@@ -1,8 +1,9 @@
 """Helpers for the reliability tests (issue 8): start `aj run` or a NodeGroup, find and break
 its node processes, read what they left behind.
 
-Nothing here imports rclpy; node processes are found through /proc by their command line
-(`__node:=<name>` plus the run's own parameter file, so two runs on one machine never mix).
+Node processes are found through /proc by their command line (`__node:=<name>` plus the run's
+own parameter file, so two runs on one machine never mix). Only `probe_node` imports rclpy, when
+it is called.
 """
 
 import csv
@@ -185,6 +186,24 @@ def env_summary(log: str) -> dict | None:
         return None
     keys = ('episodes', 'step_events', 'stale', 'rejected', 'held')
     return dict(zip(keys, map(int, m.groups())))
+
+
+def probe_node(name: str):
+    """A test's own rclpy node in namespace /aj, on a context and executor of its own:
+    (node, executor, close). The caller adds its publishers and subscriptions."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    context = Context()
+    rclpy.init(context=context, args=['--ros-args', '-r', '__ns:=/aj'])
+    node = rclpy.create_node(name, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def close():
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return node, executor, close
 
 
 def wait_until(predicate, timeout: float, period: float = 0.05) -> bool:

@@ -21,7 +21,7 @@ import subprocess
 import pytest
 import yaml
 
-from graphkit import Graph, ROOT, aj, child_env, env_summary, figures, wait_until
+from graphkit import Graph, ROOT, aj, child_env, env_summary, figures, probe_node, wait_until
 
 INSTALL = ROOT / 'ros2_ws' / 'install'
 
@@ -161,22 +161,10 @@ def test_malformed_world_is_refused_by_the_env_node(tmp_path, ros_domain, kind):
 # -- commands into a running graph ------------------------------------------------------------
 
 def _commander():
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     from aj_msgs.msg import PrimitiveCommand
     from aj_sim import ros_qos as qos
-    context = Context()
-    rclpy.init(context=context, args=['--ros-args', '-r', '__ns:=/aj'])
-    node = rclpy.create_node('bad_commander', context=context)
-    pub = node.create_publisher(PrimitiveCommand, 'cmd', qos.COMMAND)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-
-    def close():
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-    return pub, executor, close
+    node, executor, close = probe_node('bad_commander')
+    return node.create_publisher(PrimitiveCommand, 'cmd', qos.COMMAND), executor, close
 
 
 @pytest.mark.graph

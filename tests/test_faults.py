@@ -26,7 +26,7 @@ import time
 import pytest
 
 from graphkit import AjRun, Graph, aj, child_env, env_summary, episodes, figures, \
-    linear_message_count, node_pids, wait_until
+    linear_message_count, node_pids, probe_node, wait_until
 
 pytestmark = pytest.mark.graph
 
@@ -302,24 +302,13 @@ def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros
 
 def _late_listener():
     """A node of its own context that subscribes `world` (latched) and `step` late."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     from aj_msgs.msg import StepEvent
     from visualization_msgs.msg import MarkerArray
     from aj_sim import ros_qos as qos
-    context = Context()
-    rclpy.init(context=context, args=['--ros-args', '-r', '__ns:=/aj'])
-    node = rclpy.create_node('late_listener', context=context)
+    node, executor, close = probe_node('late_listener')
     got = {'world': [], 'step': []}
     node.create_subscription(MarkerArray, 'world', got['world'].append, qos.LATCHED)
     node.create_subscription(StepEvent, 'step', got['step'].append, qos.EVENT)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-
-    def close():
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
     return got, executor, close
 
 
