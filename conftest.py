@@ -6,6 +6,7 @@ limited to loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST plus the Fast DDS p
 ros2_ws/activate.sh selects).
 """
 
+import importlib.util
 import itertools
 import os
 
@@ -34,3 +35,17 @@ def ros_domain(monkeypatch):
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     return domain
+
+
+@pytest.fixture
+def built(request):
+    """Fail (never skip) a node test whose executables are not built or whose workspace is not
+    activated. The test module lists its executables in EXECUTABLES (paths)."""
+    missing = [str(path) for path in request.module.EXECUTABLES if not os.access(path, os.X_OK)]
+    if missing:
+        pytest.fail(f'not built: {", ".join(missing)}: run `make build`', pytrace=False)
+    install = os.path.join(ROOT, 'ros2_ws', 'install')
+    if importlib.util.find_spec('rclpy') is None or \
+            install not in os.environ.get('AMENT_PREFIX_PATH', ''):
+        pytest.fail('the workspace is not activated (rclpy, AMENT_PREFIX_PATH): run '
+                    '`. ros2_ws/activate.sh`', pytrace=False)

@@ -12,7 +12,6 @@ Needs a built, activated workspace (``make build``; ``. ros2_ws/activate.sh``); 
 every test fails and says what is missing.
 """
 
-import importlib.util
 import os
 import re
 import signal
@@ -35,18 +34,10 @@ EXECUTABLES = [INSTALL / 'aj_agent' / 'lib' / 'aj_agent' / name
                for name in ('random', 'flat', 'tactician', 'strategist', 'root')] + [
     INSTALL / 'aj_sim' / 'lib' / 'aj_sim' / 'env',
     INSTALL / 'aj_judge' / 'lib' / 'aj_judge' / 'judge']
+# a missing executable or a workspace not activated fails these tests, never skips them (the
+# root conftest's `built`)
+pytestmark = pytest.mark.usefixtures('built')
 
-
-@pytest.fixture(autouse=True)
-def built():
-    """A missing executable (or a workspace not activated) is a failure, not a skip."""
-    missing = [str(path) for path in EXECUTABLES if not os.access(path, os.X_OK)]
-    if missing:
-        pytest.fail(f'not built: {", ".join(missing)}: run `make build`', pytrace=False)
-    if importlib.util.find_spec('rclpy') is None or \
-            str(INSTALL) not in os.environ.get('AMENT_PREFIX_PATH', ''):
-        pytest.fail('the workspace is not activated (rclpy, AMENT_PREFIX_PATH): run '
-                    '`. ros2_ws/activate.sh`', pytrace=False)
 
 CONSUMER = {'tactician': 'cmd', 'strategist': 'strategy', 'root': 'root_option'}
 CASES = {

@@ -41,15 +41,9 @@ QOS = DECISION_QOS  # the graph's decision profile (aj_sim.ros_qos)
 DISCOVERY_TIMEOUT = 30.0
 REPLY_TIMEOUT = 10.0
 
-pytestmark = pytest.mark.graph
-
-
-@pytest.fixture(autouse=True)
-def built():
-    """A missing executable is a failure, not a skip: these tests are the judge node's."""
-    if not os.access(EXE, os.X_OK):
-        pytest.fail(f'{EXE} is not built: run `make build` (and `. ros2_ws/activate.sh`)',
-                    pytrace=False)
+EXECUTABLES = [EXE]
+# a missing executable fails these tests, never skips them (the root conftest's `built`)
+pytestmark = [pytest.mark.graph, pytest.mark.usefixtures('built')]
 
 
 @pytest.fixture

@@ -31,15 +31,9 @@ from aj_sim.world import load_world  # noqa: E402
 REPO = Path(__file__).resolve().parents[4]
 EXE = REPO / 'ros2_ws' / 'install' / 'aj_sim' / 'lib' / 'aj_sim' / 'env'
 DOMAIN = 1 + os.getpid() % 100
-pytestmark = pytest.mark.graph
-
-
-@pytest.fixture(autouse=True)
-def built():
-    """A missing executable is a failure, not a skip: these tests are the env node's."""
-    if not os.access(EXE, os.X_OK):
-        pytest.fail(f'{EXE} is not built: run `make build` (and `. ros2_ws/activate.sh`)',
-                    pytrace=False)
+EXECUTABLES = [EXE]
+# a missing executable fails these tests, never skips them (the root conftest's `built`)
+pytestmark = [pytest.mark.graph, pytest.mark.usefixtures('built')]
 
 DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
