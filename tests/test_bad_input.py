@@ -162,7 +162,7 @@ def test_malformed_world_is_refused_by_the_env_node(tmp_path, ros_domain, kind):
 
 def _commander():
     from aj_msgs.msg import PrimitiveCommand
-    from aj_sim import ros_qos as qos
+    from aj_sim import node_qos as qos
     node, executor, close = probe_node('bad_commander')
     return node.create_publisher(PrimitiveCommand, 'cmd', qos.COMMAND), executor, close
 

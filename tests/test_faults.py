@@ -304,7 +304,7 @@ def _late_listener():
     """A node of its own context that subscribes `world` (latched) and `step` late."""
     from aj_msgs.msg import StepEvent
     from visualization_msgs.msg import MarkerArray
-    from aj_sim import ros_qos as qos
+    from aj_sim import node_qos as qos
     node, executor, close = probe_node('late_listener')
     got = {'world': [], 'step': []}
     node.create_subscription(MarkerArray, 'world', got['world'].append, qos.LATCHED)

@@ -40,7 +40,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 
 from aj_agent import convert
 from aj_agent.sarsa import SarsaConfig
-from aj_sim import node_main, ros_qos as qos
+from aj_sim import node_main, node_qos as qos
 from aj_sim.node_main import from_value_error, ParameterError, refused
 
 MODES = ('lockstep', 'realtime')

@@ -33,7 +33,7 @@ class RootNode(AgentNode):
 
     def subscribe_inputs(self, option_type) -> None:
         from aj_agent import convert
-        from aj_sim import ros_qos as qos
+        from aj_sim import node_qos as qos
 
         def on_status(msg):
             self._emit(self.driver.on_status(convert.stamp_ns(msg.header.stamp),

@@ -31,7 +31,7 @@ class TacticianNode(AgentNode):
         return TacticianDriver(core, self.judged, self.mode == 'lockstep')
 
     def subscribe_inputs(self, option_type) -> None:
-        from aj_sim import ros_qos as qos
+        from aj_sim import node_qos as qos
         self.create_subscription(option_type, 'strategy', self._on_strategy, qos.COMMAND)
 
     def _on_strategy(self, msg) -> None:

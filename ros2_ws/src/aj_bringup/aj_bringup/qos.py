@@ -1,7 +1,7 @@
-"""The recorder's and replay's QoS rules; the graph's profiles themselves live in aj_sim.ros_qos.
+"""The recorder's and replay's QoS rules; the graph's profiles themselves live in aj_sim.node_qos.
 
 The named profiles (`COMMAND`, `EVENT`, `DECISION`, `LATCHED`, `SENSOR`, `CLOCK`) are imported
-from `aj_sim.ros_qos`, the one module that chooses them, and re-exported here for aj_bringup code.
+from `aj_sim.node_qos`, the one module that chooses them, and re-exported here for aj_bringup code.
 
 Matching (recorder): a subscription matches a publisher only if it asks for no more than the
 publisher offers (reliable > best effort, transient local > volatile). Like rosbag2, the recorder
@@ -18,7 +18,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
-from aj_sim.ros_qos import CLOCK, COMMAND, DECISION, EVENT, LATCHED, SENSOR  # noqa: F401
+from aj_sim.node_qos import CLOCK, COMMAND, DECISION, EVENT, LATCHED, SENSOR  # noqa: F401
 
 # Queue of the recorder's (and replay's) endpoints: deep, so a burst is never overwritten.
 RECORD_DEPTH = 1000

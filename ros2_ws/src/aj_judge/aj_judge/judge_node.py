@@ -45,10 +45,10 @@ from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
 from aj_judge.level import BACKUPS, LEVEL_DEFAULTS, LEVELS, UNSAFE_EVENTS, LevelJudge
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
-from aj_sim import node_main, ros_qos as qos
+from aj_sim import node_main, node_qos as qos
 from aj_sim.node_main import from_value_error, ParameterError, refused
 
-#: Proposals, outputs, verdicts and steps: the graph's decision profile (aj_sim.ros_qos: reliable,
+#: Proposals, outputs, verdicts and steps: the graph's decision profile (aj_sim.node_qos: reliable,
 #: transient local, keep last 100), so a late match loses nothing and lockstep never drops.
 DECISION_QOS = qos.DECISION
 

@@ -26,7 +26,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from aj_sim.ros_qos import DECISION as DECISION_QOS  # noqa: E402
+from aj_sim.node_qos import DECISION as DECISION_QOS  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 
 JudgeVerdict = msg_module.JudgeVerdict
@@ -37,7 +37,7 @@ StepEvent = msg_module.StepEvent
 ROOT = Path(__file__).resolve().parents[4]
 EXE = ROOT / 'ros2_ws' / 'install' / 'aj_judge' / 'lib' / 'aj_judge' / 'judge'
 NAMESPACE = '/judge_test'
-QOS = DECISION_QOS  # the graph's decision profile (aj_sim.ros_qos)
+QOS = DECISION_QOS  # the graph's decision profile (aj_sim.node_qos)
 DISCOVERY_TIMEOUT = 30.0
 REPLY_TIMEOUT = 10.0
 

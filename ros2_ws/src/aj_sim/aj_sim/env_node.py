@@ -1,6 +1,6 @@
 """The env node: a thin rclpy wrapper around `aj_sim.env.UavEnv`; it is the graph's clock.
 
-Topics (relative names; QoS in `aj_sim.ros_qos`, message layout in `aj_sim.convert`):
+Topics (relative names; QoS in `aj_sim.node_qos`, message layout in `aj_sim.convert`):
   publishes `scan`, `velocity`, `battery`, `recharge`, `odom` (sensor rate), `step` (every tick;
   tick 0 opens each episode), `episode` (at each episode end), `world` (latched markers),
   `/clock` (sensor rate); subscribes `cmd` (aj_msgs/PrimitiveCommand).
@@ -39,7 +39,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, LaserScan
 from visualization_msgs.msg import MarkerArray
 
-from aj_sim import convert, node_main, ros_qos as qos
+from aj_sim import convert, node_main, node_qos as qos
 from aj_sim.config import FIELD_RANGES, SimConfig, field_docs
 from aj_sim.directions import DIRECTIONS, name as direction_name
 from aj_sim.env import EpisodeTally, UavEnv

@@ -1,7 +1,7 @@
 """The cores never import rclpy (STYLE.md, docs/ARCHITECTURE.md): each core module, imported
 alone in a fresh interpreter, leaves no ``rclpy`` in ``sys.modules``.
 
-Node configuration that needs rclpy (QoS profiles: ``aj_sim.ros_qos``; the entry point:
+Node configuration that needs rclpy (QoS profiles: ``aj_sim.node_qos``; the entry point:
 ``aj_sim.node_main``; message conversion beside the nodes) lives in modules of its own, which the
 cores do not import. The source tree's packages come first on the path, so this checks the code
 as it is, not an older install.
@@ -52,6 +52,6 @@ def test_a_core_module_imports_no_rclpy(module):
 
 def test_the_probe_sees_rclpy_where_it_is_imported():
     """The check is not vacuous: the QoS module (node configuration) does import rclpy."""
-    if importlib.util.find_spec('rclpy') is None:
-        pytest.skip('rclpy is not installed here (the workspace is not activated)')
-    assert 'rclpy' in rclpy_modules_after_import('aj_sim.ros_qos')
+    assert importlib.util.find_spec('rclpy') is not None, \
+        'rclpy is not installed here: activate the workspace (. ros2_ws/activate.sh)'
+    assert 'rclpy' in rclpy_modules_after_import('aj_sim.node_qos')

@@ -22,7 +22,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy)
 
-from aj_sim import convert, ros_qos as qos  # noqa: E402
+from aj_sim import convert, node_qos as qos  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
 from aj_sim.seeding import component_rng  # noqa: E402
