@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Optional, Union
+from typing import Dict, Union
 
 import yaml
 
@@ -100,7 +100,6 @@ class AgentSettings:
     hierarchy: HierarchyConfig = field(default_factory=HierarchyConfig)
     #: The file's sections as given (for run.json and the node parameter files).
     raw: Dict[str, dict] = field(default_factory=dict)
-    source: Optional[str] = None
 
     def node_parameters(self, level: str) -> dict:
         """Parameters of the node of ``level`` ('flat', 'tactician', 'strategist', 'root')
@@ -144,7 +143,7 @@ def from_dict(data, source: str = '<dict>') -> AgentSettings:
                                     configs['root']).validate()
     except ValueError as exc:
         raise AgentConfigError(f'{source}: {exc}') from None
-    return AgentSettings(configs['flat'], hierarchy, raw, source)
+    return AgentSettings(configs['flat'], hierarchy, raw)
 
 
 def load(path: Union[str, Path, None]) -> AgentSettings:

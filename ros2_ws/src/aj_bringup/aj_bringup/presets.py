@@ -18,6 +18,7 @@ in-process and as a node graph.
 """
 
 import dataclasses
+import functools
 import os
 from typing import Optional
 
@@ -138,9 +139,10 @@ class RunSpec:
     def world_path(self) -> str:
         return self.world or default_world()
 
-    @property
+    @functools.cached_property
     def agent_settings(self):
-        """The learners' settings (aj_agent.agent_config.AgentSettings) of this run."""
+        """The learners' settings (aj_agent.agent_config.AgentSettings) of this run, read from
+        the file once per spec."""
         from aj_agent.agent_config import load
         return load(self.agent_config)
 
