@@ -74,3 +74,9 @@ if [ ! -f "$ws/install/.aj-build-$src_hash" ]; then
   rm -f "$ws/install"/.aj-build-*
   touch "$ws/install/.aj-build-$src_hash"
 fi
+
+# 4. The env core's C kernel (aj_sim/dynamics_kernel.c) --------------------------------------
+# aj_sim/native.py builds it on first use anyway; building it here reports a compiler problem
+# once, up front. Without it everything still runs, in pure Python, several times slower.
+AJ_ROOT="$top" PYTHONPATH="$ws/src/aj_sim" "$venv/bin/python" -m aj_sim.native >/dev/null \
+  || say "warning: the C kernel did not build; the physics runs in pure Python (slower)"

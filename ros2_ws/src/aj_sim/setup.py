@@ -8,6 +8,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
+    # The C substep kernel's source, built on first use (aj_sim/native.py).
+    package_data={package_name: ['dynamics_kernel.c']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -15,7 +17,7 @@ setup(
         ('share/' + package_name + '/config/worlds', glob('config/worlds/*.yaml')),
     ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='Actor-Judge developers',
     maintainer_email='maintainers@actor-judge.invalid',
     description='Simulated UAV in a building interior: world, dynamics, sensors, battery, rewards; the env node.',

@@ -24,17 +24,30 @@ def _summary(values: list) -> str:
 
 
 def bench_agents(repeats: int, episodes: int = 5) -> dict:
-    """Primitive steps per second of each preset, in-process."""
+    """Primitive steps per second of each preset, in-process, with the env core's C kernel
+    and, as the baseline of the same run, with its pure-Python integrator and sensors (the
+    same trajectories: the step counts must agree)."""
     from aj_bringup.batch import timed_batch
+    from aj_sim import native
+    if native.kernel() is None:
+        print('agents  (the C kernel is unavailable: both columns are pure Python)')
     results = {}
     for preset in AGENT_PRESETS:
-        rates = []
+        rates, baseline = [], []
         for k in range(repeats):
             spec = RunSpec(preset=preset, episodes=episodes, seed=1 + k, max_steps=2000)
             _, steps, seconds = timed_batch(spec)
+            with native.disabled():
+                _, py_steps, py_seconds = timed_batch(spec)
+            if py_steps != steps:
+                raise RuntimeError(f'{preset} seed {1 + k}: {steps} steps with the C kernel, '
+                                   f'{py_steps} without')
             rates.append(steps / seconds)
+            baseline.append(py_steps / py_seconds)
         results[preset] = rates
-        print(f'agents  {preset:<13} steps/s per core: {_summary(rates)}  '
+        ratios = [a / b for a, b in zip(rates, baseline)]
+        print(f'agents  {preset:<13} steps/s per core: {_summary(rates)}; pure Python '
+              f'{_summary(baseline)}; ratio median {statistics.median(ratios):.2f}  '
               f'({repeats} runs of {episodes} episodes)', flush=True)
     return results
 

@@ -30,10 +30,16 @@ Broad phase: at the start of an interval only the walls whose inflated box meets
 UAV can reach in the interval (v_max * T_i around it) are kept; within the interval a "free
 box" (an axis-aligned box around the UAV that meets no inflated wall) lets a substep skip all
 wall tests while the UAV stays inside it. The inner loop uses plain floats, no numpy.
+
+The substep integrator also runs in C (dynamics_kernel.c, loaded by native.py), with the same
+operations in the same order: trajectories are bit-identical, about ten times faster. The
+Python methods below are the reference; AJ_NATIVE=0 runs them.
 """
 
+import ctypes
 import math
 
+from . import native
 from .directions import DIRECTIONS, VECTORS
 
 #: Contacts handled within one substep before the UAV is stopped for the rest of it [-].
@@ -45,7 +51,8 @@ _INF = math.inf
 class Dynamics:
     """State (x, y, vx, vy) of the UAV centre and its motion through the walls of a world."""
 
-    def __init__(self, world, config):
+    def __init__(self, world, config, use_native: bool = True):
+        """use_native=False runs the Python integrator even where the C kernel is built."""
         self.config = config
         self._rects = world.inflated_walls(config.body_radius)
         self._acc = config.acceleration
@@ -65,6 +72,39 @@ class Dynamics:
         self._reach = (-_INF, -_INF, _INF, _INF)
         self._box = (0.0, 0.0, 0.0, 0.0)
         self._box_here = False
+        self._lib = native.kernel() if use_native and not self._exact else None
+        if self._lib is not None:
+            self._init_native()
+
+    def _init_native(self):
+        d = self._d = native.Dyn()
+        self._dref = ctypes.pointer(d)
+        c = self.config
+        d.v_max, d.restitution, d.contact_speed = c.v_max, c.restitution, c.contact_speed
+        d.drag, d.dt, d.substeps_per_interval = c.drag, c.dt, self._n
+        flat = [v for rect in self._rects for v in rect]
+        self._c_rects = (ctypes.c_double * max(len(flat), 1))(*flat)
+        self._c_cand = (ctypes.c_double * max(len(flat), 1))()
+        d.rects = ctypes.cast(self._c_rects, ctypes.POINTER(ctypes.c_double))
+        d.cand = ctypes.cast(self._c_cand, ctypes.POINTER(ctypes.c_double))
+        d.nrects = len(self._rects)
+        self._c_goal = None
+        self._c_capacity = 0
+        self._reserve_impacts(self._n)
+        self._c_begin = self._lib.aj_begin_interval
+        self._c_advance = self._lib.aj_advance
+
+    def _reserve_impacts(self, n):
+        capacity = max(n, 1) * MAX_CONTACTS
+        if capacity > self._c_capacity:
+            self._c_impacts = (ctypes.c_double * capacity)()
+            self._d.impacts = ctypes.cast(self._c_impacts, ctypes.POINTER(ctypes.c_double))
+            self._d.max_impacts = self._c_capacity = capacity
+
+    @property
+    def native(self) -> bool:
+        """Whether the C kernel integrates (substep integrator, kernel built)."""
+        return self._lib is not None
 
     # State -------------------------------------------------------------------------------------
     def reset(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
@@ -90,6 +130,12 @@ class Dynamics:
         UAV can reach within one interval (broad phase)."""
         self.set_thrust(direction)
         self.impacts = []
+        if self._lib is not None:
+            d = self._d
+            d.x, d.y = self.x, self.y
+            self._c_begin(self._dref)
+            self._box_here = True
+            return
         reach = self._v_max * self._n * self._dt * (1.0 + 1e-6) + 1e-6
         x, y = self.x, self.y
         bx0, by0, bx1, by1 = x - reach, y - reach, x + reach, y + reach
@@ -141,7 +187,33 @@ class Dynamics:
         the closed goal rectangle `goal` (x0, y0, x1, y1). Returns (substeps done, reached)."""
         if self._exact:
             return self._advance_exact(n, goal)
+        if self._lib is not None:
+            return self._advance_native(n, goal)
         return self._advance_substep(n, goal)
+
+    def _advance_native(self, n, goal):
+        # dynamics_kernel.c's aj_advance: _advance_substep in C. The Python attributes stay the
+        # state; the kernel's struct holds the interval's broad phase and free box.
+        d = self._d
+        if goal is not self._c_goal:
+            d.goal[:] = goal
+            self._c_goal = goal
+        if n * MAX_CONTACTS > self._c_capacity:
+            self._reserve_impacts(n)
+        d.x, d.y, d.vx, d.vy, d.ax, d.ay = self.x, self.y, self.vx, self.vy, self._ax, self._ay
+        d.box_here = self._box_here
+        done = self._c_advance(self._dref, n)
+        if done < 0:
+            raise RuntimeError('dynamics kernel: impact buffer overflow')
+        self.x, self.y, self.vx, self.vy = d.x, d.y, d.vx, d.vy
+        self._box_here = bool(d.box_here)
+        if d.nimpacts:
+            self.impacts.extend(self._c_impacts[:d.nimpacts])
+        if d.resting:
+            self.resting_contacts += d.resting
+        if d.stalls:
+            self.stalls += d.stalls
+        return done, bool(d.reached)
 
     def _advance_substep(self, n, goal):
         # The hot loop (100 substeps per command interval): plain floats in locals. Two tests are

@@ -7,7 +7,6 @@ substeps. `step()` is exactly those calls, so both give identical trajectories.
 
 from dataclasses import dataclass
 import math
-import struct
 
 import numpy as np
 
@@ -15,6 +14,7 @@ from .battery import Battery
 from .config import SimConfig
 from .directions import DIRECTIONS
 from .dynamics import Dynamics
+from .float32 import f32
 from .seeding import component_rng
 from .sensors import RangeSensor
 from .world import World, WorldError
@@ -23,22 +23,6 @@ from .world import World, WorldError
 NO_COMMAND = 255
 #: Attempts at drawing a jittered start whose footprint is free before using the nominal start.
 JITTER_ATTEMPTS = 100
-
-
-_FLOAT32 = struct.Struct('f')
-
-
-def f32(x: float) -> float:
-    """x rounded to the nearest float32: values that travel in float32 message fields (ranges,
-    battery, impact speeds, reward) are reported rounded so a message round trip is lossless
-    and the node graph sees exactly what the batch runner sees.
-
-    Same value as float(numpy.float32(x)) (both are the C double -> float conversion, round to
-    nearest even), in a third of the time: it runs about ten times per command interval."""
-    try:
-        return _FLOAT32.unpack(_FLOAT32.pack(x))[0]
-    except OverflowError:  # beyond the float32 range, where numpy gives +-inf
-        return math.copysign(math.inf, x)
 
 
 @dataclass(frozen=True)
@@ -379,8 +363,7 @@ class UavEnv:
         dyn = self._dyn
         x, y = dyn.x, dyn.y
         px, py = self._recharge_point
-        up, right, down, left = self._sensor.ranges(x, y)
-        return Observation(ranges=(f32(up), f32(right), f32(down), f32(left)),
+        return Observation(ranges=self._sensor.ranges32(x, y),
                            velocity=(dyn.vx, dyn.vy),
                            battery=f32(self._battery.level), recharge=(px - x, py - y))
 
