@@ -27,25 +27,46 @@ def _run_random(env, rng, intervals):
             env.reset()
 
 
+def _intervals_per_second(world, config, repeats, intervals):
+    env = UavEnv(world, config)
+    rates = []
+    for k in range(repeats):
+        rng = component_rng(k, 'random')
+        t0 = time.perf_counter()
+        _run_random(env, rng, intervals)
+        rates.append(intervals / (time.perf_counter() - t0))
+    return rates
+
+
 def bench_env(repeats: int = 5, intervals: int = 2000, world=DEFAULT_WORLD, physics_rate=100.0,
               out=print) -> dict:
-    """Command intervals per second of `UavEnv.step` under a random policy, for the substep and
-    the exact integrator: min and median of `repeats` runs of `intervals` intervals each.
-    Prints one line per integrator (through `out`) and returns {integrator: (min, median)}."""
+    """Command intervals per second of `UavEnv.step` under a random policy, for the substep
+    integrator (with the C kernel, and its pure-Python baseline in the same run) and the exact
+    one: min and median of `repeats` runs of `intervals` intervals each. Prints one line per
+    variant (through `out`) and returns {variant: (min, median)}."""
+    from . import native
     w = load_world(world)
+    variants = [('substep', False), ('exact', False)]
+    if native.kernel() is not None:
+        variants.insert(1, ('substep', True))
+    else:
+        out('the C kernel is unavailable: the substep figure is pure Python')
     results = {}
-    for integrator in ('substep', 'exact'):
-        env = UavEnv(w, SimConfig(integrator=integrator, physics_rate=physics_rate))
-        rates = []
-        for k in range(repeats):
-            rng = component_rng(k, 'random')
-            t0 = time.perf_counter()
-            _run_random(env, rng, intervals)
-            rates.append(intervals / (time.perf_counter() - t0))
-        results[integrator] = (min(rates), statistics.median(rates))
-        out(f'{integrator:8s} {physics_rate:g} Hz on {w.name}: {min(rates):8.0f} (min) '
+    for integrator, python in variants:
+        config = SimConfig(integrator=integrator, physics_rate=physics_rate)
+        if python:
+            with native.disabled():
+                rates = _intervals_per_second(w, config, repeats, intervals)
+        else:
+            rates = _intervals_per_second(w, config, repeats, intervals)
+        name = integrator + (' (pure Python)' if python else '')
+        results[name] = (min(rates), statistics.median(rates))
+        ratio = ''
+        if python:
+            ratio = f'; C kernel / Python {results["substep"][1] / results[name][1]:.2f} (median)'
+        out(f'{name:22s} {physics_rate:g} Hz on {w.name}: {min(rates):8.0f} (min) '
             f'{statistics.median(rates):8.0f} (median) command intervals/s over {repeats} runs '
-            f'of {intervals}')
+            f'of {intervals}{ratio}')
     return results
 
 
