@@ -23,7 +23,8 @@ Design choices the paper leaves open (values are the defaults of the config data
   ``stationary_speed`` (0.3 m/s; ``stationary_along: false``: the speed); with
   REASON_STEP_CAP after ``step_cap`` (30) ticks; with REASON_EPISODE_END when the episode ends.
   Learning signal: the env's primitive reward (-1 per tick, -10 per bounce, 0 at the goal) plus
-  a pseudo-reward ``subgoal_reward`` (+20) on reaching the subgoal. Reaching the subgoal (or the
+  a pseudo-reward ``subgoal_reward`` (+20) on reaching the subgoal, plus ``bounce_penalty``
+  (default 0) per bounce of the tick. Reaching the subgoal (or the
   goal) is terminal for the strategy's table; the step cap and the episode step cap are
   truncations (bootstrap on max_a Q(s', a), since the next action is never taken). alpha 0.3,
   gamma 0.98 (a strategy lasts 10-30 ticks: with gamma 0.9 every action of a far state valued
@@ -215,6 +216,9 @@ class TacticianConfig:
     step_cap: int = 30
     #: Pseudo-reward added to the primitive reward when the subgoal is reached [-].
     subgoal_reward: float = 20.0
+    #: Pseudo-reward added per bounce of a tick to the tactician's own learning signal; <= 0
+    #: (0: the env's -10 only; the strategist and the reported return never see it) [-].
+    bounce_penalty: float = 0.0
     #: Battery level at which the RECHARGE strategy ends (REASON_SUBGOAL) [%].
     full_battery: float = 99.0
     #: Maximum ticks of the RECHARGE strategy [ticks].
@@ -234,6 +238,7 @@ class TacticianConfig:
             raise ValueError(f"frame: must be one of {', '.join(FRAMES)}, got {self.frame!r}")
         _check_number('step_cap', self.step_cap, 1, integer=True)
         _check_number('subgoal_reward', self.subgoal_reward)
+        _check_number('bounce_penalty', self.bounce_penalty, high=0.0)
         _check_number('full_battery', self.full_battery, 0.0, 100.0, low_open=True)
         _check_number('recharge_cap', self.recharge_cap, 1, integer=True)
         _check_number('recharge_speed', self.recharge_speed, 0.0, low_open=True)
@@ -601,6 +606,8 @@ class Tactician:
         r = float(step.reward)
         self.discounted_reward += self._discount * r
         self._discount *= self.report_gamma
+        if cfg.bounce_penalty and strategy in DIRECTIONS:
+            r += cfg.bounce_penalty * int(step.collisions)  # the table's signal only
         self.duration += 1
         s2, key = self._encode(obs)
         reason = None

@@ -64,7 +64,8 @@ ConfigError = ParameterError
 FIELD_RANGES = {
     'alpha': (0.0, 1.0), 'gamma': (0.0, 1.0), 'epsilon': (0.0, 1.0),
     'stationary_speed': (0.0, 10.0), 'step_cap': (1, 1_000_000),
-    'subgoal_reward': (-1e6, 1e6), 'full_battery': (0.0, 100.0),
+    'subgoal_reward': (-1e6, 1e6), 'bounce_penalty': (-1e6, 0.0),
+    'full_battery': (0.0, 100.0),
     'recharge_cap': (1, 1_000_000), 'recharge_speed': (0.0, 10.0),
     'recharge_gain': (0.0, 100.0), 'landmark_cell': (0.0, 100.0), 'landmark_cells': (1, 1000),
     'subgoal_range': (0.0, 100.0), 'max_strategies': (1, 1_000_000),

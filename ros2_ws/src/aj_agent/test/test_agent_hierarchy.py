@@ -320,3 +320,26 @@ def test_subgoal_pseudo_reward_is_added_to_the_terminal_target():
     assert end.reason == REASON_SUBGOAL
     assert t.tables[UP].q[s0, p0.action] == pytest.approx(0.2 * (-1.0 + 20.0))
     assert end.discounted_reward == -1.0  # the strategist sees the env's reward only
+
+
+def test_bounce_penalty_enters_the_table_but_not_the_reported_reward():
+    t = tactician(bounce_penalty=-40.0)
+    p0 = started(t, UP)
+    s0 = t.discretiser.index(FAR)
+    # two bounces in the interval: the table learns -10 + 2 * -40; the strategist's sum -10
+    assert t.observe(1, 0, FAR, Step(1, reward=-10.0, collision=True, collisions=2)) is None
+    p1 = t.propose(FAR, 1, 0)
+    # SARSA (Eq. 3), alpha 0.2, gamma 0.9, Q from 0: 0.2 * (-90 + 0.9 * 0 - 0)
+    assert t.tables[UP].q[s0, p0.action] == pytest.approx(0.2 * -90.0)
+    end = t.observe(2, 0, Obs((0.2, 5, 5, 5), (0.0, 0.0)), Step(2, reward=-1.0))
+    assert end.reason == REASON_SUBGOAL
+    assert end.discounted_reward == pytest.approx(-10.0 - 0.9 * 1.0)
+    # the terminal update of tick 2 carries no penalty (no bounce): target -1
+    q_old = -18.0 if p1.action == p0.action else 0.0
+    assert t.tables[UP].q[s0, p1.action] == pytest.approx(q_old + 0.2 * (-1.0 - q_old))
+
+
+@pytest.mark.parametrize('value', [1.0, float('nan'), True])
+def test_bounce_penalty_must_be_a_non_positive_number(value):
+    with pytest.raises(ValueError, match='bounce_penalty'):
+        tactician(bounce_penalty=value)
