@@ -48,10 +48,6 @@ CASES = {
 }
 
 
-def domain_id(offset: int) -> str:
-    return str(100 + (os.getpid() * 7 + offset) % 100)
-
-
 def batch_episodes(agent, judged, battery, seed):
     """(steps, return, collisions) per episode from the in-process protocol."""
     from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
@@ -140,11 +136,11 @@ def env_episodes(text):
 
 
 @pytest.mark.parametrize('case', list(CASES))
-def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case):
+def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case, ros_domain):
     agent, judged, battery = CASES[case]
     seed = 4
     procs = start_graph(tmp_path, agent, judged, battery, seed,
-                        domain_id(list(CASES).index(case)))
+                        str(ros_domain))
     try:
         deadline = time.monotonic() + TIMEOUT
         text = ''
@@ -170,13 +166,13 @@ def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case):
 
 
 @pytest.mark.parametrize('signame', ['SIGINT', 'SIGTERM'])
-def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, signame):
+def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, signame, ros_domain):
     """A stop signal while the messages flow (env, three learners, two judges; the agents on
     the EventsExecutor, the judges on the single-threaded one): every process exits with 0 and
     no traceback (rclpy's take_message used to fail now and then when a signal shut the
     context down under the executor)."""
     procs = start_graph(tmp_path, 'hrl', ('tactician', 'root'), True, 5,
-                        domain_id(60 + (signame == 'SIGTERM')), episodes=0)
+                        str(ros_domain), episodes=0)
     try:
         deadline = time.monotonic() + TIMEOUT
         while time.monotonic() < deadline and len(env_episodes(
@@ -212,9 +208,9 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, signame):
     ('root', ['-p', 'mode:=fast'], "parameter 'mode': must be one of lockstep, realtime"),
     ('strategist', ['-p', 'seed:=-1'], "parameter 'seed': must be in [0, 2147483647]"),
 ])
-def test_bad_parameter_is_one_error_line_and_exit_2(node, args, message):
+def test_bad_parameter_is_one_error_line_and_exit_2(node, args, message, ros_domain):
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               ROS_DOMAIN_ID=domain_id(50))
+               ROS_DOMAIN_ID=str(ros_domain))
     result = subprocess.run([str(INSTALL / 'aj_agent' / 'lib' / 'aj_agent' / node),
                              '--ros-args'] + args, env=env, capture_output=True, text=True,
                             timeout=30)

@@ -2,7 +2,7 @@
 
 import pytest
 
-msgs = pytest.importorskip('aj_msgs.msg')
+import aj_msgs.msg as msgs  # noqa: E402  (missing aj_msgs fails the module, never skips it)
 
 from aj_judge import convert  # noqa: E402
 from aj_judge.judge import Proposal, Verdict  # noqa: E402

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-rclpy = pytest.importorskip('rclpy')
-msg_module = pytest.importorskip('aj_msgs.msg')
+import rclpy  # noqa: E402  (missing rclpy or aj_msgs fails the module, never skips it)
+import aj_msgs.msg as msg_module  # noqa: E402
 
 from aj_judge.judge import Proposal  # noqa: E402
 from aj_judge.level import ROOT_EXPLORE, LevelJudge  # noqa: E402

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-rclpy = pytest.importorskip('rclpy')
-msgs = pytest.importorskip('aj_msgs.msg')
+import rclpy  # noqa: E402  (missing rclpy or aj_msgs fails the module, never skips it)
+import aj_msgs.msg as msgs  # noqa: E402
 
 from aj_judge.judge import Proposal  # noqa: E402
 from aj_judge.judge_node import ConfigError, JudgeNode  # noqa: E402

@@ -14,8 +14,8 @@ import time
 
 import pytest
 
-rclpy = pytest.importorskip('rclpy')
-pytest.importorskip('aj_msgs')
+import rclpy  # noqa: E402  (missing rclpy or aj_msgs fails the module, never skips it)
+import aj_msgs  # noqa: E402,F401
 
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -30,10 +30,10 @@ from aj_sim.world import load_world  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[4]
 EXE = REPO / 'ros2_ws' / 'install' / 'aj_sim' / 'lib' / 'aj_sim' / 'env'
-DOMAIN = 1 + os.getpid() % 100
 EXECUTABLES = [EXE]
 # a missing executable fails these tests, never skips them (the root conftest's `built`)
-pytestmark = [pytest.mark.graph, pytest.mark.usefixtures('built')]
+# and every test runs on a ROS_DOMAIN_ID of its own (the root conftest's `ros_domain`)
+pytestmark = [pytest.mark.graph, pytest.mark.usefixtures('built', 'ros_domain')]
 
 DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
@@ -43,8 +43,7 @@ BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 
 def child_env():
     env = dict(os.environ)
-    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(DOMAIN),
-               PYTHONUNBUFFERED='1')
+    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     return env
 
 
@@ -81,7 +80,6 @@ class Driver:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import BatteryState, LaserScan
         from visualization_msgs.msg import MarkerArray
-        os.environ['ROS_DOMAIN_ID'] = str(DOMAIN)
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         self.MarkerArray = MarkerArray
         self.context = Context()

@@ -12,7 +12,10 @@ import textwrap
 
 import pytest
 
-pytest.importorskip('rclpy')
+import rclpy  # noqa: E402,F401  (missing rclpy fails the module: these tests need it)
+
+# every test on a ROS_DOMAIN_ID of its own (the root conftest's `ros_domain`)
+pytestmark = pytest.mark.usefixtures('ros_domain')
 
 SCRIPT = textwrap.dedent('''
     import os, signal, sys, time
@@ -57,7 +60,7 @@ def run_probe(signame, executor, tmp_path, **env_extra):
     script = tmp_path / 'probe.py'
     script.write_text(SCRIPT)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1',
-               ROS_DOMAIN_ID=str(150 + os.getpid() % 50), **env_extra)
+               **env_extra)
     return subprocess.run([sys.executable, str(script), signame, executor], env=env,
                           capture_output=True, text=True, timeout=60)
 
@@ -97,7 +100,7 @@ def test_an_unknown_executor_is_refused():
 def test_the_judge_asks_for_the_single_threaded_executor():
     """Its SetBool service crashes this rclpy's EventsExecutor (fixed in rclpy 7.1.11)."""
     import inspect
-    pytest.importorskip('aj_judge')
+    import aj_judge  # noqa: F401  (missing: an error, not a skip)
     from aj_judge import judge_node
     assert "executor='single'" in inspect.getsource(judge_node.main)
 

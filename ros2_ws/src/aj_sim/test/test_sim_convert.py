@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-pytest.importorskip('aj_msgs')
+import aj_msgs  # noqa: E402,F401  (missing aj_msgs fails the module, never skips it)
 
 from aj_sim import convert  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
