@@ -229,8 +229,10 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
             f'restarted; {summary}')
 
 
-@pytest.mark.parametrize('name', ['tactician', 'strategist', 'root'])
-def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, name):
+@pytest.mark.parametrize('preset, name', [('shrl', 'tactician'), ('shrl', 'strategist'),
+                                          ('shrl', 'root'), ('flat', 'flat'),
+                                          ('random', 'random')])
+def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, preset, name):
     """A respawned learner starts with an empty table; it must at least take over its level.
 
     The new node is handed the transient-local history of its decision topics (`step`,
@@ -239,7 +241,7 @@ def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, name):
     tick published after it started; a level that waits for the restarted one gives up the tick
     the env moved past and asks again (aj_agent.sync)."""
     env = child_env(AJ_LOCKSTEP_TIMEOUT=0.3)
-    run = AjRun(*RUN, '--respawn', out=tmp_path / 'run', env=env)
+    run = AjRun(preset, *RUN[1:], '--respawn', out=tmp_path / 'run', env=env)
     try:
         run.wait_for(rf'^episode 1/{EPISODES}:', 120)
         run.kill(name)

@@ -18,8 +18,11 @@ class RandomNode(AgentNode):
         super().__init__('random', **kwargs)
 
     def configure(self):
+        # The random action ignores the readings, but the driver waits for the velocity of each
+        # tick all the same: a restarted node then knows the latched step events from before
+        # its start by their missing readings and skips them, as the learners do (aj_agent.sync).
         return PrimitiveDriver(RandomAgent(component_rng(self.seed, 'random')), self.judged,
-                               self.mode == 'lockstep', needs=())
+                               self.mode == 'lockstep', needs=('velocity',))
 
 
 def main(args=None):
