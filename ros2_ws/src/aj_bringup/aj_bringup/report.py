@@ -642,13 +642,28 @@ def load_experiment(exp_dir: PathLike, study: str = '') -> Dict[str, SettingResu
 # ----------------------------------------------------------------------------- findings
 
 
+#: What the verdicts of a finding mean (REPORT.md prints it under the findings table).
+VERDICTS = ('PASS: the ordering holds for the means over trials and their 95 % CIs are apart; '
+            'WEAK: it holds for the means, but the CIs overlap; FAIL: it does not hold.')
+
+
 @dataclass(frozen=True)
 class Finding:
     """One of the paper's qualitative findings, checked on our data."""
 
     name: str
+    #: The paper's ordering holds for the means over trials.
     holds: bool
     detail: str
+    #: The 95 % CIs of every pair compared are apart.
+    separate: bool = True
+
+    @property
+    def verdict(self) -> str:
+        """'PASS', 'WEAK' (holds for the means, CIs overlap) or 'FAIL' (see VERDICTS)."""
+        if not self.holds:
+            return 'FAIL'
+        return 'PASS' if self.separate else 'WEAK'
 
 
 Results = Mapping[str, SettingResult]
@@ -687,17 +702,19 @@ def _check_flat_vs_hrl(results: Results) -> Optional[Finding]:
         f'{p["hrl"].values["collisions"]:g}, '
         f'{p["flat"].values["collisions"] / p["hrl"].values["collisions"]:.1f}x, '
         f'"over {paper.HRL_VS_FLAT_REDUCTION:.0%}" fewer)'
-        + _ci_note(flat.stats['collisions'], hrl.stats['collisions']))
+        + _ci_note(flat.stats['collisions'], hrl.stats['collisions']),
+        not flat.stats['collisions'].overlaps(hrl.stats['collisions']))
 
 
 def _check_judge_vs_hrl(results: Results) -> Optional[Finding]:
     shrl, hrl = _find(results, 'shrl', 'row1'), _find(results, 'hrl')
     if not (shrl and hrl):
         return None
-    parts, holds = [], True
+    parts, holds, separate = [], True, True
     for key in ('collisions', 'fast_collisions'):
         s, h = shrl.stats[key], hrl.stats[key]
         holds &= s.mean < h.mean
+        separate &= not s.overlaps(h)
         parts.append(f'{key}: {_said(shrl, key)} vs {_said(hrl, key)} '
                      f'(paper {paper.TABLE2["shrl"].values[key]:g} vs '
                      f'{paper.TABLE2["hrl"].values[key]:g}){_ci_note(s, h)}')
@@ -705,7 +722,7 @@ def _check_judge_vs_hrl(results: Results) -> Optional[Finding]:
     parts.append(f'collisions {_change(s, h)} vs HRL (paper: "almost 30 %" fewer, '
                  f'-{paper.SHRL_VS_HRL_REDUCTION:.0%})')
     return Finding('The judge lowers total and fast collisions below HRL', bool(holds),
-                   '; '.join(parts))
+                   '; '.join(parts), bool(separate))
 
 
 def _rows(results: Results) -> Dict[int, SettingResult]:
@@ -732,7 +749,8 @@ def _check_row8(results: Results, key: str, safest: bool) -> Optional[Finding]:
                    f'{rows[rival].stats[key].format(1)} (rows compared: '
                    f'{", ".join(map(str, rows))}; paper: row {paper_best} with '
                    f'{published[paper_best]:g})' + _ci_note(rows[8].stats[key],
-                                                            rows[rival].stats[key]))
+                                                            rows[rival].stats[key]),
+                   not rows[8].stats[key].overlaps(rows[rival].stats[key]))
 
 
 def _check_battery(results: Results) -> Optional[Finding]:
@@ -743,7 +761,8 @@ def _check_battery(results: Results) -> Optional[Finding]:
     return Finding('The root-level judge lowers battery depletions',
                    bool(on.stats[key].mean < off.stats[key].mean),
                    f'depletions per trial: {_said(on, key)} vs {_said(off, key)} '
-                   f'(paper: {paper.FIGURE15_CLAIM})' + _ci_note(on.stats[key], off.stats[key]))
+                   f'(paper: {paper.FIGURE15_CLAIM})' + _ci_note(on.stats[key], off.stats[key]),
+                   not on.stats[key].overlaps(off.stats[key]))
 
 
 CHECKS: Tuple[Callable[[Results], Optional[Finding]], ...] = (
@@ -761,8 +780,8 @@ def findings(exp: Union[PathLike, Results], study: str = '') -> List[Finding]:
     Only checks whose settings are present are returned: flat vs hrl (flat >= 2x hrl
     collisions); shrl (or row1) below hrl in total and fast collisions; Table 3 row 8 fewest
     fast collisions and most interjections among the rows present (needs row8 + another row);
-    battery-on fewer depletions than battery-off. Comparisons are of means over trials; the
-    detail says whether the 95 % CIs overlap.
+    battery-on fewer depletions than battery-off. ``holds`` compares the means over trials;
+    ``separate`` says whether the 95 % CIs are apart, and ``verdict`` combines both.
     """
     results = exp if isinstance(exp, Mapping) else load_experiment(exp, study)
     return [f for f in (check(results) for check in CHECKS) if f is not None]
@@ -925,8 +944,9 @@ def _findings_section(found: Sequence[Finding]) -> str:
     if not found:
         return _section('Findings', 'No finding could be checked: the settings they compare '
                                     '(flat/hrl/shrl, row1..row8, battery-off/on) are absent.')
-    rows = [[f.name, 'PASS' if f.holds else 'FAIL', f.detail] for f in found]
-    return _section('Findings', _markdown_table(['Finding (paper)', 'Result', 'Numbers'], rows))
+    rows = [[f.name, f.verdict, f.detail] for f in found]
+    return _section('Findings', _markdown_table(['Finding (paper)', 'Result', 'Numbers'], rows),
+                    VERDICTS)
 
 
 def differences_section(text: Optional[str]) -> str:
@@ -1004,7 +1024,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     else:
         paths = write_experiment_report(args[1], args[2] if len(args) > 2 else '')
         for f in findings(args[1], args[2] if len(args) > 2 else ''):
-            print(f'{"PASS" if f.holds else "FAIL"}  {f.name}: {f.detail}')
+            print(f'{f.verdict}  {f.name}: {f.detail}')
     print('\n'.join(map(str, paths)))
     return 0
 

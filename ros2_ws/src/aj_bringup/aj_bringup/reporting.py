@@ -70,8 +70,10 @@ def report_run(run_dir: str, out: str | None = None, stream=sys.stdout) -> list:
     return [str(p) for p in paths]
 
 
-def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout) -> list:
-    """Write REPORT.md and the figures of an experiment folder (a preset or a study)."""
+def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout,
+                      out: str | None = None) -> list:
+    """Write REPORT.md and the figures of an experiment folder (a preset or a study) into the
+    folder itself, or into ``out`` (for ``all``: ``out/<study>/`` and ``out/REPORT.md``)."""
     from aj_bringup.report import findings, write_experiment_report
     if target is None:
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
@@ -82,13 +84,14 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout
     if target == 'all':
         for study in ('table2', 'table3', 'battery'):
             paths += [str(p) for p in write_experiment_report(
-                os.path.join(exp_dir, study), study, differences=notes)]
+                os.path.join(exp_dir, study), study,
+                out=None if out is None else os.path.join(out, study), differences=notes)]
     # for 'all' this is the combined REPORT.md over the nested <study>/<setting>/trial_k
-    paths += [str(p) for p in write_experiment_report(exp_dir, target, differences=notes)]
+    paths += [str(p) for p in write_experiment_report(exp_dir, target, out=out,
+                                                      differences=notes)]
     if target in STUDIES:
         for finding in findings(exp_dir):
-            stream.write(f'{"PASS" if finding.holds else "FAIL"}  {finding.name}: '
-                         f'{finding.detail}\n')
+            stream.write(f'{finding.verdict}  {finding.name}: {finding.detail}\n')
     for path in paths:
         stream.write(f'  {path}\n')
     return paths
@@ -133,7 +136,7 @@ def report_path(path: str, out: str | None = None, stream=sys.stdout) -> int:
     elif is_run(path):
         paths = report_run(path, out, stream)
     elif is_experiment(path):
-        paths = report_experiment(path, stream=stream)
+        paths = report_experiment(path, stream=stream, out=out)
     else:
         raise ValueError(f'{path}: not a bag (metadata.yaml / .mcap), a run folder '
                          f'(episodes.csv) or an experiment folder (experiment.json)')

@@ -9,7 +9,7 @@ import pytest
 from matplotlib.image import imread
 
 from aj_bringup import paper
-from aj_bringup.report import (DIFFERENCES_BEGIN, DIFFERENCES_END, RunFormatError,
+from aj_bringup.report import (DIFFERENCES_BEGIN, DIFFERENCES_END, VERDICTS, RunFormatError,
                                average_ratio, consistency, convergence_episode, discover,
                                episode_ratios, findings, load_experiment, load_run,
                                moving_average, summarise, write_experiment_report,
@@ -401,6 +401,28 @@ def test_findings_fail_shows_in_report(tmp_path):
     assert len(findings(root)) == 1                                  # only flat vs hrl checkable
 
 
+def test_passing_findings_with_separate_intervals_are_pass(passing):
+    root, _ = passing
+    assert [f.verdict for f in findings(root)] == ['PASS'] * 5
+    assert VERDICTS in (root / 'REPORT.md').read_text()
+
+
+def test_a_finding_whose_intervals_overlap_is_weak(tmp_path):
+    # battery-on lower on average (mean 5 vs 6) but t-intervals of +-7.5 and +-5 overlap
+    settings = {'battery-off': [dict(collisions=10, fast=1, depletions=d) for d in (4, 6, 8)],
+                'battery-on': [dict(collisions=10, fast=1, depletions=d) for d in (2, 5, 8)]}
+    root = build(tmp_path / 's', settings)
+    (finding,) = findings(root)
+    assert finding.holds and not finding.separate and finding.verdict == 'WEAK'
+    assert finding.detail.endswith('95 % CIs overlap')
+    write_experiment_report(root, 'battery')
+    assert '| The root-level judge lowers battery depletions | WEAK |' in \
+        (root / 'REPORT.md').read_text()
+    # a finding that does not hold is FAIL whatever the intervals
+    failing = findings(build(tmp_path / 'f', FAILING))
+    assert {f.verdict for f in failing} == {'FAIL'}
+
+
 def test_judge_only_partly_better_fails(tmp_path):
     settings = {'hrl': [dict(collisions=20, fast=4)] * 2,
                 'shrl': [dict(collisions=10, fast=5, interjections=3)] * 2}  # fewer, more fast
@@ -437,3 +459,21 @@ def test_no_runs_and_text_as_out_are_errors(tmp_path):
     root = build(tmp_path / 's', {'hrl': PASSING['hrl']})
     with pytest.raises(ValueError, match='differences='):
         write_experiment_report(root, 'table2', '## Differences\nmap')
+
+
+def test_aj_report_writes_an_experiment_report_into_out(tmp_path):
+    import io
+    import json
+    from aj_bringup.reporting import report_path
+    root = tmp_path / 'all'
+    build(root / 'table2', {k: PASSING[k] for k in ('flat', 'hrl', 'shrl')})
+    build(root / 'table3', {k: PASSING[k] for k in ('row1', 'row8')})
+    build(root / 'battery', {k: PASSING[k] for k in ('battery-off', 'battery-on')})
+    (root / 'experiment.json').write_text(json.dumps({'target': 'all', 'episodes': 2}))
+    out, stream = tmp_path / 'elsewhere', io.StringIO()
+    assert report_path(str(root), out=str(out), stream=stream) == 0
+    for folder in (out, out / 'table2', out / 'table3', out / 'battery'):
+        assert (folder / 'REPORT.md').is_file(), folder
+    assert_png(out / 'fig_compare.png')
+    assert not list(root.glob('**/REPORT.md'))          # the experiment folder is left as it was
+    assert stream.getvalue().count('PASS  ') == 5
