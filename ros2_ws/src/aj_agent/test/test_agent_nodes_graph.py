@@ -205,6 +205,8 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, signame, ros_dom
      "parameter 'alpha': learning rate must satisfy 0 < alpha <= 1"),
     ('tactician', ['-p', 'range_thresholds:=[2.0, 0.5]'], 'must increase strictly'),
     ('tactician', ['-p', 'step_cap:=1.5'], "parameter 'step_cap': expected an integer"),
+    ('tactician', ['-p', 'bounce_penalty:=5.0'],
+     "parameter 'bounce_penalty': must be in [-1e+06, 0], got 5.0"),
     ('root', ['-p', 'mode:=fast'], "parameter 'mode': must be one of lockstep, realtime"),
     ('strategist', ['-p', 'seed:=-1'], "parameter 'seed': must be in [0, 2147483647]"),
 ])
