@@ -3,7 +3,7 @@ loaded with ctypes.
 
 The kernel is an accelerator, not a second model: it performs the same double-precision
 operations in the same order as the Python integrator in dynamics.py, so trajectories are
-bit-identical (tests/test_native_kernel.py compares both). Where it cannot be built, the Python
+bit-identical (aj_sim/test/test_native_kernel.py compares both). Where it cannot be built, the Python
 integrator runs, with one warning.
 
 Build: `cc -O2 -ffp-contract=off -fno-fast-math -shared -fPIC` into a cache folder, under a name
