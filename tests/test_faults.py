@@ -133,7 +133,11 @@ def test_sigkill_of_a_node_ends_the_run_and_keeps_what_came_before(tmp_path, ros
     slack = int(progress_rate(run) * 3.0) + 2 if name == 'env' else 0
     assert len(keys) >= count - slack, (len(keys), count, slack)
     assert len([k for k in keys if k[0] == 0]) == MAX_STEPS + 1   # episode 1 complete
-    assert episode >= 1 and len(rows) == episode   # killed in the episode after the last row
+    # killed in the episode after the last row -- or, when the kill fell between an episode's
+    # done step and the next episode's first one, just after that row (measured once on an
+    # idle machine: last step event episode 2 tick 100 with 3 rows)
+    closed = episode < len(twin) and tick == int(twin[episode]['steps'])
+    assert episode >= 1 and len(rows) == episode + closed, (len(rows), episode, tick)
     figures(f'kill {name}: runner counted {count} step events (episode {episode} tick {tick}), '
             f'bag has {len(keys)}; {len(rows)} finished episodes kept')
 
