@@ -68,7 +68,16 @@ class Panel:
     yscale: str = 'linear'
 
 
-def _draw_series(ax, s: Series) -> None:
+def _band(y: np.ndarray, half: np.ndarray,
+          floor: Optional[float]) -> Tuple[np.ndarray, np.ndarray]:
+    """The CI band's edges; counts (``floor`` 0) cannot go below zero, so neither does it."""
+    low, high = y - half, y + half
+    if floor is not None:
+        low = np.maximum(low, floor)
+    return low, high
+
+
+def _draw_series(ax, s: Series, floor: Optional[float] = None) -> None:
     if s.kind not in KINDS:
         raise ValueError(f'plots: unknown series kind {s.kind!r} (one of {KINDS})')
     x, y = np.asarray(s.x, dtype=float), np.asarray(s.y, dtype=float)
@@ -77,7 +86,8 @@ def _draw_series(ax, s: Series) -> None:
         (line,) = ax.plot(x, y, color=s.color, lw=s.width, alpha=s.alpha, label=label)
         if s.half is not None:
             half = np.asarray(s.half, dtype=float)
-            ax.fill_between(x, y - half, y + half, color=line.get_color(), alpha=0.2, lw=0)
+            low, high = _band(y, half, floor)
+            ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
     elif s.kind == 'scatter':
         ax.scatter(x, y, s=7, color=s.color, marker=s.marker, alpha=s.alpha, lw=0, label=label)
     else:
@@ -101,8 +111,9 @@ def _limit_bands(ax, panel: Panel) -> None:
     if not banded:
         return
     lines = _span([np.asarray(s.y, dtype=float) for s in panel.series])
-    bands = _span([np.asarray(s.y, dtype=float) + sign * np.asarray(s.half, dtype=float)
-                   for s in banded for sign in (-1, 1)])
+    floor = 0.0 if panel.y_from_zero else None
+    bands = _span([edge for s in banded for edge in _band(
+        np.asarray(s.y, dtype=float), np.asarray(s.half, dtype=float), floor)])
     if lines is None or bands is None:
         return
     span = max(lines[1] - lines[0], 1e-9 + 0.1 * abs(lines[1]))
@@ -116,7 +127,7 @@ def _limit_bands(ax, panel: Panel) -> None:
 def draw_panel(ax, panel: Panel) -> None:
     """Draw one panel on a matplotlib axes."""
     for series in panel.series:
-        _draw_series(ax, series)
+        _draw_series(ax, series, 0.0 if panel.y_from_zero else None)
     _limit_bands(ax, panel)
     if panel.xticklabels is None:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
