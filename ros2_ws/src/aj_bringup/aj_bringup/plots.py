@@ -67,6 +67,11 @@ class Panel:
     #: 'linear' or 'symlog' (linear below 1, logarithmic above: counts spanning decades).
     yscale: str = 'linear'
 
+    @property
+    def band_floor(self) -> Optional[float]:
+        """Lowest value a CI band may reach: 0 for counts (``y_from_zero``), else none."""
+        return 0.0 if self.y_from_zero else None
+
 
 def _band(y: np.ndarray, half: np.ndarray,
           floor: Optional[float]) -> Tuple[np.ndarray, np.ndarray]:
@@ -111,9 +116,8 @@ def _limit_bands(ax, panel: Panel) -> None:
     if not banded:
         return
     lines = _span([np.asarray(s.y, dtype=float) for s in panel.series])
-    floor = 0.0 if panel.y_from_zero else None
     bands = _span([edge for s in banded for edge in _band(
-        np.asarray(s.y, dtype=float), np.asarray(s.half, dtype=float), floor)])
+        np.asarray(s.y, dtype=float), np.asarray(s.half, dtype=float), panel.band_floor)])
     if lines is None or bands is None:
         return
     span = max(lines[1] - lines[0], 1e-9 + 0.1 * abs(lines[1]))
@@ -127,7 +131,7 @@ def _limit_bands(ax, panel: Panel) -> None:
 def draw_panel(ax, panel: Panel) -> None:
     """Draw one panel on a matplotlib axes."""
     for series in panel.series:
-        _draw_series(ax, series, 0.0 if panel.y_from_zero else None)
+        _draw_series(ax, series, panel.band_floor)
     _limit_bands(ax, panel)
     if panel.xticklabels is None:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))

@@ -674,8 +674,10 @@ def _find(results: Results, *names: str) -> Optional[SettingResult]:
     return next((lower[n] for n in names if n in lower), None)
 
 
-def _ci_note(a: MeanCI, b: MeanCI) -> str:
-    return '; 95 % CIs overlap' if a.overlaps(b) else '; 95 % CIs separate'
+def _compare(a: MeanCI, b: MeanCI) -> Tuple[str, bool]:
+    """The detail's note on two intervals, and whether they are apart."""
+    apart = not a.overlaps(b)
+    return ('; 95 % CIs separate' if apart else '; 95 % CIs overlap'), apart
 
 
 def _change(new: float, old: float) -> str:
@@ -694,6 +696,7 @@ def _check_flat_vs_hrl(results: Results) -> Optional[Finding]:
     f, h = flat.stats['collisions'].mean, hrl.stats['collisions'].mean
     factor = f / h if h > 0 else math.inf
     p = paper.TABLE2
+    note, apart = _compare(flat.stats['collisions'], hrl.stats['collisions'])
     return Finding(
         'Flat RL collides far more than HRL', factor >= FAR_MORE_FACTOR,
         f'{_said(flat, "collisions")} vs {_said(hrl, "collisions")} collisions per trial: '
@@ -701,9 +704,7 @@ def _check_flat_vs_hrl(results: Results) -> Optional[Finding]:
         f'{FAR_MORE_FACTOR:g}x; paper {p["flat"].values["collisions"]:g} vs '
         f'{p["hrl"].values["collisions"]:g}, '
         f'{p["flat"].values["collisions"] / p["hrl"].values["collisions"]:.1f}x, '
-        f'"over {paper.HRL_VS_FLAT_REDUCTION:.0%}" fewer)'
-        + _ci_note(flat.stats['collisions'], hrl.stats['collisions']),
-        not flat.stats['collisions'].overlaps(hrl.stats['collisions']))
+        f'"over {paper.HRL_VS_FLAT_REDUCTION:.0%}" fewer)' + note, apart)
 
 
 def _check_judge_vs_hrl(results: Results) -> Optional[Finding]:
@@ -713,11 +714,12 @@ def _check_judge_vs_hrl(results: Results) -> Optional[Finding]:
     parts, holds, separate = [], True, True
     for key in ('collisions', 'fast_collisions'):
         s, h = shrl.stats[key], hrl.stats[key]
+        note, apart = _compare(s, h)
         holds &= s.mean < h.mean
-        separate &= not s.overlaps(h)
+        separate &= apart
         parts.append(f'{key}: {_said(shrl, key)} vs {_said(hrl, key)} '
                      f'(paper {paper.TABLE2["shrl"].values[key]:g} vs '
-                     f'{paper.TABLE2["hrl"].values[key]:g}){_ci_note(s, h)}')
+                     f'{paper.TABLE2["hrl"].values[key]:g}){note}')
     s, h = shrl.stats['collisions'].mean, hrl.stats['collisions'].mean
     parts.append(f'collisions {_change(s, h)} vs HRL (paper: "almost 30 %" fewer, '
                  f'-{paper.SHRL_VS_HRL_REDUCTION:.0%})')
@@ -743,14 +745,13 @@ def _check_row8(results: Results, key: str, safest: bool) -> Optional[Finding]:
     paper_best = pick(published, key=published.get)
     name = ('Table 3 row 8 (high phi, high rho) is safest (fewest fast collisions)' if safest
             else 'Table 3 row 8 interjects most')
+    note, apart = _compare(rows[8].stats[key], rows[rival].stats[key])
     return Finding(name, bool(holds),
                    f'{key} per trial: row 8 {rows[8].stats[key].format(1)}, '
                    f'{"lowest" if safest else "highest"} other: row {rival} '
                    f'{rows[rival].stats[key].format(1)} (rows compared: '
                    f'{", ".join(map(str, rows))}; paper: row {paper_best} with '
-                   f'{published[paper_best]:g})' + _ci_note(rows[8].stats[key],
-                                                            rows[rival].stats[key]),
-                   not rows[8].stats[key].overlaps(rows[rival].stats[key]))
+                   f'{published[paper_best]:g})' + note, apart)
 
 
 def _check_battery(results: Results) -> Optional[Finding]:
@@ -758,11 +759,11 @@ def _check_battery(results: Results) -> Optional[Finding]:
     if not (off and on):
         return None
     key = 'battery_depletions'
+    note, apart = _compare(on.stats[key], off.stats[key])
     return Finding('The root-level judge lowers battery depletions',
                    bool(on.stats[key].mean < off.stats[key].mean),
                    f'depletions per trial: {_said(on, key)} vs {_said(off, key)} '
-                   f'(paper: {paper.FIGURE15_CLAIM})' + _ci_note(on.stats[key], off.stats[key]),
-                   not on.stats[key].overlaps(off.stats[key]))
+                   f'(paper: {paper.FIGURE15_CLAIM}){note}', apart)
 
 
 CHECKS: Tuple[Callable[[Results], Optional[Finding]], ...] = (

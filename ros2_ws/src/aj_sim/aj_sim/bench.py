@@ -8,6 +8,7 @@ actions a uniformly random agent needs to reach the goal (paper: about 3278).
 """
 
 import argparse
+import contextlib
 import statistics
 import sys
 import time
@@ -54,10 +55,7 @@ def bench_env(repeats: int = 5, intervals: int = 2000, world=DEFAULT_WORLD, phys
     results = {}
     for integrator, python in variants:
         config = SimConfig(integrator=integrator, physics_rate=physics_rate)
-        if python:
-            with native.disabled():
-                rates = _intervals_per_second(w, config, repeats, intervals)
-        else:
+        with native.disabled() if python else contextlib.nullcontext():
             rates = _intervals_per_second(w, config, repeats, intervals)
         name = integrator + (' (pure Python)' if python else '')
         results[name] = (min(rates), statistics.median(rates))

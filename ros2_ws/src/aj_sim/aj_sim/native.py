@@ -3,8 +3,8 @@ loaded with ctypes.
 
 The kernel is an accelerator, not a second model: it performs the same double-precision
 operations in the same order as the Python integrator in dynamics.py, so trajectories are
-bit-identical (aj_sim/test/test_native_kernel.py compares both). Where it cannot be built, the Python
-integrator runs, with one warning.
+bit-identical (aj_sim/test/test_native_kernel.py compares both). Where it cannot be built, the
+Python integrator runs, with one warning.
 
 Build: `cc -O2 -ffp-contract=off -fno-fast-math -shared -fPIC` into a cache folder, under a name
 that carries the hash of the source and of the compiler command, written to a temporary file
