@@ -7,7 +7,7 @@ PrimitiveDriver`; plumbing and parameters in :mod:`aj_agent.node_common`. Publis
 
 from aj_agent.agents import RandomAgent
 from aj_agent.node_common import AgentNode, run
-from aj_agent.sync import PrimitiveDriver
+from aj_agent.sync import TICK_MARKER, PrimitiveDriver
 from aj_sim.seeding import component_rng
 
 
@@ -18,11 +18,10 @@ class RandomNode(AgentNode):
         super().__init__('random', **kwargs)
 
     def configure(self):
-        # The random action ignores the readings, but the driver waits for the velocity of each
-        # tick all the same: a restarted node then knows the latched step events from before
-        # its start by their missing readings and skips them, as the learners do (aj_agent.sync).
+        # The random action ignores the readings; the driver waits for one per tick all the
+        # same, so that a restart skips the latched history as the learners do.
         return PrimitiveDriver(RandomAgent(component_rng(self.seed, 'random')), self.judged,
-                               self.mode == 'lockstep', needs=('velocity',))
+                               self.mode == 'lockstep', needs=TICK_MARKER)
 
 
 def main(args=None):

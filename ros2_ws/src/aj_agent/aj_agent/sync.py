@@ -58,6 +58,10 @@ from typing import Any, Dict, List, Optional, Tuple
 from aj_agent.agents import REASON_EPISODE_END
 
 SENSORS = ('scan', 'velocity', 'recharge', 'battery')
+#: What a lockstep driver whose core ignores the readings (the random actor) still waits for:
+#: one reading per tick, by which a restarted node tells the latched history from before its
+#: start (see the module doc).
+TICK_MARKER = ('velocity',)
 #: Sensor stamps kept per kind (older ones are dropped first).
 MAX_STAMPS = 256
 #: Step events / statuses / decisions kept waiting at most (older are dropped).
@@ -172,6 +176,10 @@ class _Driver:
     decisions, warnings."""
 
     def __init__(self, core, judged: bool, lockstep: bool, needs):
+        if lockstep and not needs:
+            raise ValueError('a lockstep driver needs at least one sensor kind (TICK_MARKER '
+                             'for a core that ignores readings): a restarted node knows the '
+                             'latched history from before its start by its missing readings')
         self.core = core
         self.judged = bool(judged)
         self.lockstep = bool(lockstep)

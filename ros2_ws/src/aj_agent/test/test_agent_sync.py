@@ -17,8 +17,8 @@ from agent_fakes import Obs, Step
 from aj_agent.agents import (FlatAgent, FlatConfig, HierarchyConfig, RandomAgent,
                              REASON_EPISODE_END, Root, Strategist, Tactician)
 from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
-from aj_agent.sync import (ObservationAssembler, PrimitiveDriver, RootDriver, StrategistDriver,
-                           TacticianDriver)
+from aj_agent.sync import (TICK_MARKER, ObservationAssembler, PrimitiveDriver, RootDriver,
+                           StrategistDriver, TacticianDriver)
 from aj_judge.judge import JudgeConfig
 from aj_judge.level import LevelJudge
 from aj_sim.config import SimConfig
@@ -97,7 +97,8 @@ class GraphSim:
         b = self.bus
         if kind == 'random':
             drivers = {'tactician': PrimitiveDriver(RandomAgent(component_rng(seed, 'random')),
-                                                    'tactician' in judged, needs=())}
+                                                    'tactician' in judged,
+                                                    needs=TICK_MARKER)}
         elif kind == 'flat':
             drivers = {'tactician': PrimitiveDriver(
                 FlatAgent(FlatConfig(), component_rng(seed, 'flat')), 'tactician' in judged)}
@@ -318,3 +319,11 @@ def test_realtime_primitive_driver_uses_newest_inputs_and_never_skips_done():
     assert [(o.payload.episode, o.payload.tick) for o in out] == [(1, 0)]
     assert d.on_timer() == []  # nothing new: the env holds the last command
     assert Obs  # fakes in use
+
+
+def test_a_lockstep_driver_without_sensor_kinds_is_refused():
+    """With no readings to miss, a restarted node would answer the latched history."""
+    agent = RandomAgent(component_rng(1, 'random'))
+    with pytest.raises(ValueError, match='TICK_MARKER'):
+        PrimitiveDriver(agent, False, True, needs=())
+    PrimitiveDriver(agent, False, False, needs=())  # realtime takes the newest step: allowed
