@@ -61,13 +61,18 @@ def study_settings(study: str, base: RunSpec) -> list:
     raise ValueError(f'unknown study {study!r}')
 
 
+def trial_spec(spec: RunSpec, k: int) -> RunSpec:
+    """The spec of trial k (1, 2, ...) of `spec`: seed spec.seed + k - 1."""
+    return dataclasses.replace(spec, seed=spec.seed + k - 1)
+
+
 def plan(target: str, base: RunSpec, trials: int, out: str) -> list:
     """Every task of an experiment, in a fixed order."""
     tasks = []
     if target in PRESETS:
         spec = dataclasses.replace(base, preset=target)
         for k in range(1, trials + 1):
-            tasks.append(Task(target, target, k, dataclasses.replace(spec, seed=base.seed + k - 1),
+            tasks.append(Task(target, target, k, trial_spec(spec, k),
                               os.path.join(out, f'trial_{k}')))
         return tasks
     studies = ('table2', 'table3', 'battery') if target == 'all' else (target,)
@@ -75,10 +80,21 @@ def plan(target: str, base: RunSpec, trials: int, out: str) -> list:
         root = os.path.join(out, study) if target == 'all' else out
         for setting, spec, fixed in study_settings(study, base):
             for k in range(1, (fixed or trials) + 1):
-                tasks.append(Task(study, setting, k,
-                                  dataclasses.replace(spec, seed=base.seed + k - 1),
+                tasks.append(Task(study, setting, k, trial_spec(spec, k),
                                   os.path.join(root, setting, f'trial_{k}')))
     return tasks
+
+
+def run_unordered(fn, items: list, workers: int):
+    """Yield fn(item) for every item, in the order they finish: in this process for one
+    worker, else in a pool of `workers` spawned processes (fn and items must pickle)."""
+    if workers <= 1:
+        for item in items:
+            yield fn(item)
+        return
+    ctx = multiprocessing.get_context('spawn')
+    with ctx.Pool(workers) as pool:
+        yield from pool.imap_unordered(fn, items)
 
 
 def is_done(task: Task) -> bool:
@@ -267,14 +283,8 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
     # better: the last trials to start are the short ones.
     run.sort(key=lambda t: -cost(t))
     try:
-        if workers == 1:
-            for task in run:
-                finished(task, run_task(task)[1])
-        else:
-            ctx = multiprocessing.get_context('spawn')
-            with ctx.Pool(workers) as pool:
-                for task, steps, _ in pool.imap_unordered(run_task, run):
-                    finished(task, steps)
+        for task, steps, _ in run_unordered(run_task, run, workers):
+            finished(task, steps)
     except KeyboardInterrupt:
         progress.close()
         print(f'interrupted: {progress.done}/{len(tasks)} trials kept in {out}; run the same '
