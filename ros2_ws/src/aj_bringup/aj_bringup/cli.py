@@ -1,13 +1,15 @@
 """The `aj` command line: run the graph, run experiments in-process, report, replay, bench.
 
     aj run [PRESET] [--episodes N] [--seed S] [--judge LEVEL=on|off]... [--judge-preset ROW]
-           [--mode lockstep|realtime] [--rtf X] [--world FILE] [--battery] [--out DIR]
+           [--mode lockstep|realtime] [--rtf X] [--world WORLD] [--battery] [--out DIR]
     aj experiment STUDY|PRESET [--episodes N] [--trials T] [--seed S] [--workers W]
            [--judge-preset ROW] [--battery] [--out DIR]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
     aj bag reindex BAG
     aj bench [env|agents|graph]
+    aj world stats WORLD [--trials N] [--episodes E] [--seed S] [--max-steps M] [--workers W]
+           [--json] [--out FILE]
 
 A user's mistake (bad flag, value out of range, missing file) prints one line starting
 `error:` and exits with status 2; no traceback.
@@ -78,6 +80,21 @@ def _existing_file(text):
     return text
 
 
+def _world(text):
+    """A world: a YAML path, or a shipped world name such as 'building' (looked up like the
+    env does, aj_sim.world.world_path); the file's path, else a one-line error."""
+    from pathlib import Path
+    from aj_sim.world import world_dirs, world_path
+    path = world_path(text)
+    if path.is_file():
+        return str(path)
+    if Path(text).suffix or len(Path(text).parts) > 1:
+        raise argparse.ArgumentTypeError(f'no such file: {text}')
+    shipped = sorted({f.stem for d in world_dirs() if d.is_dir() for f in d.glob('*.yaml')})
+    raise argparse.ArgumentTypeError(f'no such file or shipped world: {text} (shipped: '
+                                     f'{", ".join(shipped)})')
+
+
 def _existing_path(text):
     if not os.path.exists(text):
         raise argparse.ArgumentTypeError(f'no such file or directory: {text}')
@@ -102,7 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     run.add_argument('--rtf', type=_positive_float, default=1.0,
                      help='real-time factor of realtime mode')
-    run.add_argument('--world', type=_existing_file, default=None)
+    run.add_argument('--world', type=_world, default=None, metavar='WORLD',
+                     help='world name (building, hall, open_room) or YAML file')
     run.add_argument('--battery', action='store_true', help='battery model on')
     run.add_argument('--max-steps', type=_positive_int, default=None,
                      help='episode step cap [command intervals]')
@@ -121,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument('--workers', type=_positive_int, default=None)
     exp.add_argument('--judge-preset', type=_row, default=1, metavar='ROW')
     exp.add_argument('--battery', action='store_true')
-    exp.add_argument('--world', type=_existing_file, default=None)
+    exp.add_argument('--world', type=_world, default=None, metavar='WORLD')
     exp.add_argument('--max-steps', type=_positive_int, default=None)
     exp.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
                      help='agent settings (YAML: flat/tactician/strategist/root sections)')
@@ -144,6 +162,21 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser('bench', help='print throughput figures (min and median)')
     bench.add_argument('what', nargs='?', default='all', choices=('all', 'env', 'agents', 'graph'))
     bench.add_argument('--repeats', type=_positive_int, default=5)
+
+    world = sub.add_parser('world', help='world tools')
+    world_sub = world.add_subparsers(dest='world_command', metavar='COMMAND', parser_class=_Parser)
+    world_sub.required = True
+    stats = world_sub.add_parser('stats', help="a random agent's figures on a world, with CIs")
+    stats.add_argument('world', type=_world, metavar='WORLD',
+                       help='world name (building, hall, open_room) or YAML file')
+    stats.add_argument('--trials', type=_positive_int, default=10)
+    stats.add_argument('--episodes', type=_positive_int, default=150)
+    stats.add_argument('--seed', type=_seed, default=1)
+    stats.add_argument('--max-steps', type=_positive_int, default=None,
+                       help="episode step cap [command intervals] (default: the env's)")
+    stats.add_argument('--workers', type=_positive_int, default=None)
+    stats.add_argument('--json', action='store_true', help='print the figures as JSON')
+    stats.add_argument('--out', default=None, metavar='FILE', help='write the JSON to FILE')
     return parser
 
 
@@ -188,8 +221,15 @@ def _cmd_bench(args) -> int:
     return run_bench(args.what, repeats=args.repeats)
 
 
+def _cmd_world(args) -> int:
+    from aj_bringup.world_stats import run_world_stats
+    return run_world_stats(args.world, trials=args.trials, episodes=args.episodes,
+                           seed=args.seed, max_steps=args.max_steps, workers=args.workers,
+                           as_json=args.json, out=args.out)
+
+
 COMMANDS = {'run': _cmd_run, 'experiment': _cmd_experiment, 'report': _cmd_report,
-            'replay': _cmd_replay, 'bag': _cmd_bag, 'bench': _cmd_bench}
+            'replay': _cmd_replay, 'bag': _cmd_bag, 'bench': _cmd_bench, 'world': _cmd_world}
 
 
 def main(argv=None) -> int:

@@ -62,9 +62,15 @@ class Table3Row:
         return f'j0 = {self.j0}, phi = {self.phi}, rho = {self.rho:g}'
 
 
-#: The random agent (Section V.A, Figure 10): one trial of 150 episodes.
+#: The random agent (Section V.A, Figure 10): one trial of 150 episodes, each run to the goal.
 RANDOM = PaperSetting('random', 'Random', 'Section V.A', 10,
                       {'collisions': 71602.0, 'actions': 3278.0})
+#: Trials of the random agent (Section IV.C: it runs once) [-].
+RANDOM_TRIALS = 1
+#: The random agent's collisions per primitive action, derived from Section V.A's two numbers
+#: (71602 collisions in 150 episodes of about 3278 actions: about 0.146) [-].
+RANDOM_COLLISIONS_PER_ACTION = (RANDOM.values['collisions']
+                                / (EPISODES * RANDOM.values['actions']))
 
 #: Table 2 (Section V.E), with the best trials quoted in Sections V.B (Figure 11d).
 TABLE2: Dict[str, PaperSetting] = {
