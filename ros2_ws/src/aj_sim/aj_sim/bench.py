@@ -1,10 +1,9 @@
-"""Benchmarks of the env core (no rclpy): command intervals per second, random-agent episodes.
+"""Benchmark of the env core (no rclpy): command intervals per second under random actions.
 
     python -m aj_sim.bench env [--repeats 5] [--world building]
-    python -m aj_sim.bench random [--episodes 20] [--seed 0] [--world building]
 
-`random` measures the task's difficulty as in paper Section V.A: the mean number of primitive
-actions a uniformly random agent needs to reach the goal (paper: about 3278).
+A world's difficulty for a random agent (paper Section V.A) is measured by `aj world stats`
+(aj_bringup.world_stats), with the project's random actor and runner.
 """
 
 import argparse
@@ -68,27 +67,6 @@ def bench_env(repeats: int = 5, intervals: int = 2000, world=DEFAULT_WORLD, phys
     return results
 
 
-def random_agent_steps(world=DEFAULT_WORLD, episodes: int = 20, seed: int = 0,
-                       config: SimConfig = None) -> list:
-    """Primitive actions per episode of a uniformly random agent (component 'random'), each
-    episode run to the goal (the step cap is lifted to 10^7 unless `config` is given)."""
-    w = load_world(world)
-    env = UavEnv(w, config or SimConfig(max_steps=10 ** 7))
-    rng = component_rng(seed, 'random')
-    steps = []
-    env.reset(seed=seed)
-    for _ in range(episodes):
-        n = 0
-        while True:
-            _, _, terminated, truncated, _ = env.step(int(rng.integers(4)))
-            n += 1
-            if terminated or truncated:
-                break
-        steps.append(n)
-        env.reset()
-    return steps
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='python -m aj_sim.bench', description=__doc__.split(
         '\n')[0])
@@ -98,22 +76,9 @@ def main(argv=None) -> int:
     p_env.add_argument('--intervals', type=int, default=2000)
     p_env.add_argument('--world', default=DEFAULT_WORLD)
     p_env.add_argument('--physics-rate', type=float, default=100.0)
-    p_rnd = sub.add_parser('random', help='random-agent steps to the goal')
-    p_rnd.add_argument('--episodes', type=int, default=20)
-    p_rnd.add_argument('--seed', type=int, default=0)
-    p_rnd.add_argument('--world', default=DEFAULT_WORLD)
     args = parser.parse_args(argv)
     try:
-        if args.what == 'env':
-            bench_env(args.repeats, args.intervals, args.world, args.physics_rate)
-        else:
-            t0 = time.perf_counter()
-            steps = random_agent_steps(args.world, args.episodes, args.seed)
-            print(f'random agent on {args.world}, seed {args.seed}, {args.episodes} episodes: '
-                  f'mean {statistics.mean(steps):.0f}, median {statistics.median(steps):.0f}, '
-                  f'min {min(steps)}, max {max(steps)} primitive actions to the goal '
-                  f'({time.perf_counter() - t0:.1f} s)')
-            print('steps per episode:', ' '.join(str(s) for s in steps))
+        bench_env(args.repeats, args.intervals, args.world, args.physics_rate)
     except ValueError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2

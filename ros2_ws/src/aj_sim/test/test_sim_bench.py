@@ -1,5 +1,4 @@
-"""aj_sim.bench: the env core's throughput lines (figures printed, never asserted) and the
-random agent's episode lengths."""
+"""aj_sim.bench: the env core's throughput lines (figures printed, never asserted)."""
 
 from aj_sim import bench, native
 
@@ -20,8 +19,3 @@ def test_bench_env_says_when_the_kernel_is_off():
     assert set(results) == {'substep', 'exact'}
     assert 'unavailable' in lines[0]
 
-
-def test_random_agent_steps_are_seeded():
-    first = bench.random_agent_steps(world='open_room', episodes=3, seed=4)
-    assert first == bench.random_agent_steps(world='open_room', episodes=3, seed=4)
-    assert len(first) == 3 and all(n > 0 for n in first)
