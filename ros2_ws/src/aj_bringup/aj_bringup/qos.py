@@ -1,7 +1,8 @@
 """The recorder's and replay's QoS rules; the graph's profiles themselves live in aj_sim.node_qos.
 
-The named profiles (`COMMAND`, `EVENT`, `DECISION`, `LATCHED`, `SENSOR`, `CLOCK`) are imported
-from `aj_sim.node_qos`, the one module that chooses them, and re-exported here for aj_bringup code.
+The named profiles (`COMMAND`, `EVENT`, `DECISION`, `DECISION_SUB`, `LATCHED`, `SENSOR`, `CLOCK`)
+and the matching rule `matches` are imported from `aj_sim.node_qos`, the one module that chooses
+them, and re-exported here for aj_bringup code.
 
 Matching (recorder): a subscription matches a publisher only if it asks for no more than the
 publisher offers (reliable > best effort, transient local > volatile). Like rosbag2, the recorder
@@ -18,7 +19,8 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
-from aj_sim.node_qos import CLOCK, COMMAND, DECISION, EVENT, LATCHED, SENSOR  # noqa: F401
+from aj_sim.node_qos import (CLOCK, COMMAND, DECISION, DECISION_SUB, EVENT,  # noqa: F401
+                             LATCHED, SENSOR, matches)
 
 # Queue of the recorder's (and replay's) endpoints: deep, so a burst is never overwritten.
 RECORD_DEPTH = 1000
@@ -44,17 +46,6 @@ def subscription_for(offered: Sequence[QoSProfile], depth: int = RECORD_DEPTH) -
                      else ReliabilityPolicy.BEST_EFFORT),
         durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
                     else DurabilityPolicy.VOLATILE))
-
-
-def matches(requested: QoSProfile, offered: QoSProfile) -> bool:
-    """Whether a subscription with `requested` receives from a publisher with `offered`."""
-    if (requested.reliability == ReliabilityPolicy.RELIABLE
-            and offered.reliability != ReliabilityPolicy.RELIABLE):
-        return False
-    if (requested.durability == DurabilityPolicy.TRANSIENT_LOCAL
-            and offered.durability != DurabilityPolicy.TRANSIENT_LOCAL):
-        return False
-    return True
 
 
 def _qos_time(duration: Duration) -> QosTime:
