@@ -35,7 +35,6 @@ import inspect
 import re
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from aj_agent import convert
@@ -45,14 +44,6 @@ from aj_sim.node_main import from_value_error, ParameterError, refused
 
 MODES = ('lockstep', 'realtime')
 MAX_SEED = 2 ** 31 - 1
-
-#: Sensor subscriptions in lockstep: reliable, a few deep, so that the reading of a tick is not
-#: replaced by the next one before the callback ran (the env's writer is reliable keep-last-1,
-#: which this matches). Realtime uses the env's depth-1 SENSOR profile (newest only).
-LOCKSTEP_SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.VOLATILE)
-
 
 #: A bad parameter value: run() prints it in one line (aj_sim.node_main) and exits with code 2.
 ConfigError = ParameterError
@@ -164,27 +155,26 @@ class AgentNode(Node):
         from sensor_msgs.msg import LaserScan
         self._OptionChoice = OptionChoice
         lockstep = self.mode == 'lockstep'
-        sensor_qos = LOCKSTEP_SENSOR if lockstep else qos.SENSOR
+        sensor_qos = qos.LOCKSTEP_SENSOR if lockstep else qos.SENSOR
         needs = self.driver.sensors.needs
         # Sensors before the step subscription: the env waits for step subscribers only.
         if 'scan' in needs:
-            self.create_subscription(LaserScan, 'scan', self._on_scan, sensor_qos)
+            self.subscribe(LaserScan, 'scan', self._on_scan, sensor_qos)
         if 'velocity' in needs:
-            self.create_subscription(TwistStamped, 'velocity', self._on_velocity, sensor_qos)
+            self.subscribe(TwistStamped, 'velocity', self._on_velocity, sensor_qos)
         if 'recharge' in needs:
-            self.create_subscription(Vector3Stamped, 'recharge', self._on_recharge, sensor_qos)
+            self.subscribe(Vector3Stamped, 'recharge', self._on_recharge, sensor_qos)
         if self.judged:
-            self.create_subscription(JudgeVerdict, f'{self.topic_level}/verdict',
-                                     self._on_verdict, qos.COMMAND)
+            self.subscribe(JudgeVerdict, f'{self.topic_level}/verdict', self._on_verdict)
         proposal_type = PrimitiveCommand if self.proposal_kind == 'command' else OptionChoice
-        self._pub_proposed = self.create_publisher(proposal_type, f'{self.topic_level}/proposed',
-                                                   qos.COMMAND)
+        self._pub_proposed = qos.publisher(self, proposal_type, f'{self.topic_level}/proposed',
+                                           qos.COMMAND)
         self._pub_status = None
         if self.has_status:
-            self._pub_status = self.create_publisher(OptionChoice, f'{self.topic_level}/status',
-                                                     qos.EVENT)
+            self._pub_status = qos.publisher(self, OptionChoice, f'{self.topic_level}/status',
+                                             qos.EVENT)
         self.subscribe_inputs(OptionChoice)
-        self.create_subscription(StepEvent, 'step', self._on_step, qos.EVENT)
+        self.subscribe(StepEvent, 'step', self._on_step)
         if not lockstep and self.timer_driven:
             self.create_timer(self.command_interval, self._on_timer)
         self.get_logger().info(
@@ -203,6 +193,11 @@ class AgentNode(Node):
     def subscribe_inputs(self, option_type) -> None:
         """Extra subscriptions of the level (strategy, statuses, root option)."""
 
+    def subscribe(self, msg_type, topic, callback, profile=qos.DECISION_SUB):
+        """A subscription with the incompatible-QoS event logged (aj_sim.node_qos); decision
+        topics by default."""
+        return qos.subscription(self, msg_type, topic, callback, profile)
+
     def describe(self) -> str:
         return ''
 
@@ -220,12 +215,8 @@ class AgentNode(Node):
                                          convert.recharge_from_msg(msg)))
 
     def _on_step(self, msg) -> None:
-        stamp = convert.stamp_ns(msg.header.stamp)
-        step = convert.step_info(msg)
-        if hasattr(self.driver, 'on_step'):
-            self._emit(self.driver.on_step(stamp, step))
-        else:
-            self._emit(self.driver.on_sensor('battery', stamp, float(step.battery)))
+        self._emit(self.driver.on_step(convert.stamp_ns(msg.header.stamp),
+                                       convert.step_info(msg)))
 
     def _on_verdict(self, msg) -> None:
         try:

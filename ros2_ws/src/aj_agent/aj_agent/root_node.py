@@ -33,12 +33,11 @@ class RootNode(AgentNode):
 
     def subscribe_inputs(self, option_type) -> None:
         from aj_agent import convert
-        from aj_sim import node_qos as qos
 
         def on_status(msg):
             self._emit(self.driver.on_status(convert.stamp_ns(msg.header.stamp),
                                              convert.termination_from_msg(msg)))
-        self.create_subscription(option_type, 'strategist/status', on_status, qos.EVENT)
+        self.subscribe(option_type, 'strategist/status', on_status)
 
     def describe(self) -> str:
         return f', battery {self.battery}'

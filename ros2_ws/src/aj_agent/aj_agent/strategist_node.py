@@ -44,7 +44,6 @@ class StrategistNode(AgentNode):
 
     def subscribe_inputs(self, option_type) -> None:
         from aj_agent import convert
-        from aj_sim import node_qos as qos
 
         def on_status(msg):
             self._emit(self.driver.on_status(convert.stamp_ns(msg.header.stamp),
@@ -54,8 +53,8 @@ class StrategistNode(AgentNode):
             if not msg.terminated:
                 self._emit(self.driver.on_root_option(int(msg.option), int(msg.tick),
                                                       int(msg.episode)))
-        self.create_subscription(option_type, 'tactician/status', on_status, qos.EVENT)
-        self.create_subscription(option_type, 'root_option', on_root_option, qos.COMMAND)
+        self.subscribe(option_type, 'tactician/status', on_status)
+        self.subscribe(option_type, 'root_option', on_root_option)
 
     def describe(self) -> str:
         c = self.config

@@ -26,16 +26,19 @@ Inputs may arrive in any order (DDS gives no order between topics); ticks are pr
 comes (a judge rejected the proposal) is given up on once a later step event has arrived: the
 env has then moved on with its last command.
 
-A restarted node (``aj run --respawn``) is handed the transient-local history of the decision
-topics (step events, statuses, strategies, verdicts: keep last 1000) but never the readings of
-those ticks (sensor topics are volatile). A tick whose readings can never come is *missed*: for a
-kind it needs, no reading of the tick's stamp is held but a newer one is (DDS delivers a topic in
-order, so the reading of that stamp was published before this node matched, or lost). A driver
-skips missed ticks in order and resumes at the first tick it holds the readings of: after a
-restart that is the first tick the env publishes once the node is up (the tick the env was
-waiting for when the node started was published before it, so the env first times out on it and
-holds the last command). The driver notes the skip in one warning line. A level that waits for
-the choice of the level above (tactician: the strategy; strategist: the root option) gives the
+Repeated ticks. Subscriptions are volatile (aj_sim.node_qos), so a message published before
+its reader matched is lost; the lockstep env then publishes the tick again. A driver answers a
+repeated step event with the outputs of the newest tick it answered, the same records (no new
+draw): a lost status, strategy or proposal is said again, and a proposal said again makes the
+judge say its verdict and output again. So start-up losses cost a retry, not a decision.
+
+A restarted node (``aj run --respawn``) receives no history (volatile subscriptions); it may
+still get a step event whose readings were published before its sensor subscriptions matched.
+A tick whose readings can never come is *missed*: for a kind it needs, no reading of the
+tick's stamp is held but a newer one is (DDS delivers a topic in order). A driver skips missed
+ticks in order and resumes at the first tick it holds the readings of, and notes the skip in
+one warning line. A level that waits for the
+choice of the level above (tactician: the strategy; strategist: the root option) gives the
 wait up once the env has moved past the tick (a later step event, or a later reading): a
 restarted upper level skipped that tick, so the choice never comes; the tactician then reports
 NO_OPTION at its next tick and the levels above choose afresh, as at an episode start. A
@@ -53,6 +56,7 @@ verdict: one that has arrived is used.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 from typing import Any, Dict, List, Optional, Tuple
 
 from aj_agent.agents import REASON_EPISODE_END
@@ -76,6 +80,14 @@ class Out:
     kind: str
     payload: Any
     stamp: int
+
+
+def _recorded(method):
+    """An input method of a driver: the outputs it returns are remembered (_Driver.said)."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        return self._remember(method(self, *args, **kwargs))
+    return wrapper
 
 
 def stamp_ns(sec: int, nanosec: int) -> int:
@@ -195,11 +207,33 @@ class _Driver:
         #: Ticks skipped because their readings can never come (see the module doc).
         self.skipped = 0
         self._skipping: Optional[Tuple[Tuple[int, int], int]] = None  # first skipped, count
+        self._newest_step: Optional[Tuple[int, int]] = None   # newest step event key seen
+        #: The outputs of the newest tick answered (said again on a repeated step event).
+        self.said: List[Out] = []
+        self._said_key: Optional[Tuple[int, int]] = None
 
+    def _remember(self, outs: List[Out]) -> List[Out]:
+        for out in outs:
+            key = (int(out.payload.episode), int(out.payload.tick))
+            if self._said_key is None or key > self._said_key:
+                self._said_key, self.said = key, []
+            if key == self._said_key and not any(o is out for o in self.said):
+                self.said.append(out)
+        return outs
+
+    def _repeat(self, key) -> bool:
+        """Whether the step event of ``key`` was seen before (the env published it again)."""
+        if self._newest_step is not None and key <= self._newest_step:
+            return True
+        self._newest_step = key
+        return False
+
+    @_recorded
     def on_sensor(self, kind: str, stamp: int, value) -> List[Out]:
         self.sensors.add(kind, stamp, value)
         return self.pump() if self.lockstep else []
 
+    @_recorded
     def on_verdict(self, verdict) -> List[Out]:
         key = (int(verdict.episode), int(verdict.tick))
         if self.lockstep:
@@ -294,8 +328,14 @@ class PrimitiveDriver(_Driver):
         super().__init__(core, judged, lockstep, needs)
         self._steps: Dict[Tuple[int, int], Tuple[int, Any]] = {}
 
+    @_recorded
     def on_step(self, stamp: int, step) -> List[Out]:
         key = (int(step.episode), int(step.tick))
+        if self._repeat(key):
+            again = list(self.said)
+            if self._is_old(key) or key not in self._steps:
+                return again
+            return again + (self.pump() if self.lockstep else [])
         if self._is_old(key):
             return []
         self._index(stamp, key)
@@ -341,6 +381,7 @@ class PrimitiveDriver(_Driver):
     def _resume(self) -> List[Out]:
         return []
 
+    @_recorded
     def on_timer(self, now: int = 0) -> List[Out]:
         """Realtime: decide with the newest step event and the newest readings.
 
@@ -378,6 +419,7 @@ class TacticianDriver(PrimitiveDriver):
         self._strategies: Dict[Tuple[int, int], int] = {}
         self._waiting: Optional[Tuple[Tuple[int, int], int, Any]] = None
 
+    @_recorded
     def on_strategy(self, option: int, tick: int, episode: int) -> List[Out]:
         self._strategies[(int(episode), int(tick))] = int(option)
         _bound(self._strategies)
@@ -431,6 +473,15 @@ class _StatusDriver(_Driver):
         self._statuses: Dict[Tuple[int, int], Tuple[int, Any]] = {}
         self._waiting = None
 
+    @_recorded
+    def on_step(self, stamp: int, step) -> List[Out]:
+        """A step event: its battery level; a repeated one says the last outputs again."""
+        key = (int(step.episode), int(step.tick))
+        again = list(self.said) if self._repeat(key) else []
+        self.sensors.add('battery', stamp, float(step.battery))
+        return again + (self.pump() if self.lockstep else [])
+
+    @_recorded
     def on_status(self, stamp: int, termination) -> List[Out]:
         key = (int(termination.episode), int(termination.tick))
         if self._is_old(key):
@@ -481,6 +532,7 @@ class StrategistDriver(_StatusDriver):
         super().__init__(core, judged, lockstep, needs)
         self._root_options: Dict[Tuple[int, int], int] = {}
 
+    @_recorded
     def on_root_option(self, option: int, tick: int, episode: int) -> List[Out]:
         self._root_options[(int(episode), int(tick))] = int(option)
         _bound(self._root_options)

@@ -31,8 +31,7 @@ class TacticianNode(AgentNode):
         return TacticianDriver(core, self.judged, self.mode == 'lockstep')
 
     def subscribe_inputs(self, option_type) -> None:
-        from aj_sim import node_qos as qos
-        self.create_subscription(option_type, 'strategy', self._on_strategy, qos.COMMAND)
+        self.subscribe(option_type, 'strategy', self._on_strategy)
 
     def _on_strategy(self, msg) -> None:
         if msg.terminated:

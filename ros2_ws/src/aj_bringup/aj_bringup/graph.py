@@ -152,13 +152,12 @@ def _child_env() -> dict:
 class Runner:
     """The runner node: counts the run, prints progress, watches the processes."""
 
-    def __init__(self, spec: RunSpec, group: NodeGroup, out=sys.stdout,
-                 steps_now: bool = True):
+    def __init__(self, spec: RunSpec, group: NodeGroup, out=sys.stdout):
         import rclpy
         from rclpy.context import Context
         from aj_msgs.msg import JudgeVerdict, StepEvent
         from aj_bringup.executors import make_executor
-        from aj_bringup.qos import EVENT
+        from aj_bringup.qos import DECISION_SUB
 
         self.spec, self.group, self.out = spec, group, out
         self.metrics = RunMetrics()
@@ -167,15 +166,10 @@ class Runner:
         self.node = rclpy.create_node('aj_runner', context=self.context)
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
-        self._step_type, self._event_qos = StepEvent, EVENT
-        self._step_subscription = None
-        for level in spec.judged_levels:
-            self.node.create_subscription(JudgeVerdict, f'{level}/verdict',
-                                          lambda msg, lv=level: self.metrics.on_verdict(lv, msg),
-                                          EVENT)
-        if steps_now:  # else subscribe_steps() once the graph is started
-            self._step_subscription = self.node.create_subscription(
-                StepEvent, 'step', self._on_step, EVENT)
+        self._verdict_type = JudgeVerdict
+        self._unheard = list(spec.judged_levels)   # levels whose verdicts are not subscribed
+        # Before any node starts: the env starts once its step publisher matched this one.
+        self._subscribe(StepEvent, 'step', self._on_step, DECISION_SUB)
         self.started = time.monotonic()
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
@@ -185,23 +179,25 @@ class Runner:
         self._cpu_first = None
         self._cpu_last = None
 
-    def subscribe_steps(self, timeout: float = 30.0) -> None:
-        """Subscribe `step` once every judge's verdict publisher has been discovered.
+    def _subscribe_verdicts(self) -> None:
+        """Subscribe a judged level's verdicts once its judge's publisher is discovered, by the
+        recorder's rule (aj_bringup.qos.subscription_for): transient local when the judge
+        offers it, so every verdict is heard however late the runner matched the judge."""
+        from aj_bringup.qos import subscription_for
+        for level in list(self._unheard):
+            topic = f'{NAMESPACE}/{level}/verdict'
+            offered = [i.qos_profile for i in self.node.get_publishers_info_by_topic(topic)]
+            if not offered:
+                continue
+            self._unheard.remove(level)
+            self._subscribe(self._verdict_type, topic,
+                            lambda msg, lv=level: self.metrics.on_verdict(lv, msg),
+                            subscription_for(offered))
 
-        The env starts the first episode only when all its `step` subscribers, the runner's
-        among them, have matched; so the run cannot begin before the runner hears the judges
-        (a judge killed before the runner matched it would take its verdicts with it).
-        """
-        if self._step_subscription is not None:
-            return
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and any(
-                self.node.count_publishers(f'{level}/verdict') < 1
-                for level in self.spec.judged_levels):
-            self.spin(0.05)
-            self.check_nodes()
-        self._step_subscription = self.node.create_subscription(
-            self._step_type, 'step', self._on_step, self._event_qos)
+    def _subscribe(self, kind, topic: str, callback, profile):
+        """A subscription with the incompatible-QoS event logged (aj_sim.node_qos)."""
+        from aj_sim.node_qos import subscription
+        return subscription(self.node, kind, topic, callback, profile)
 
     def ticks_per_second(self) -> float:
         """Steady-state rate: step events per wall second from the first to the newest
@@ -251,6 +247,8 @@ class Runner:
         return len(self.metrics.finished()) >= self.spec.episodes
 
     def spin(self, seconds: float) -> None:
+        if self._unheard:
+            self._subscribe_verdicts()
         self.executor.spin_once(timeout_sec=seconds)
 
     def check_nodes(self) -> None:
@@ -315,12 +313,11 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
                  f'{spec.mode}, judges: {", ".join(spec.judged_levels) or "none"}; '
                  f'nodes: {", ".join(s.name for s in specs)}\n')
     stream.flush()
-    runner = Runner(spec, group, out=stream, steps_now=False)
+    runner = Runner(spec, group, out=stream)
     status = 0
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         group.start()
-        runner.subscribe_steps()
         while not runner.done():
             runner.spin(0.05)
             runner.check_nodes()

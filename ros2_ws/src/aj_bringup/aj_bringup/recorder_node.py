@@ -45,7 +45,7 @@ from rclpy.signals import SignalHandlerOptions
 from aj_bringup import qos as aj_qos
 from aj_bringup.bag import MAX_CHUNK_SIZE, BagError, BagWriter, leading_stamp_ns
 from aj_bringup.executors import make_executor
-from aj_sim import node_main
+from aj_sim import node_main, node_qos
 from aj_sim.node_main import ParameterError, refused
 
 CLOCK_TOPIC = '/clock'
@@ -215,8 +215,8 @@ class Recorder(Node):
             self.get_logger().error(f'{name}: cannot record {msgtype}: {err}')
             return
         requested = aj_qos.subscription_for([i.qos_profile for i in infos], self._depth)
-        sub = self.create_subscription(msg_class, name, partial(self._on_message, name),
-                                       requested, raw=True)
+        sub = node_qos.subscription(self, msg_class, name, partial(self._on_message, name),
+                                    requested, raw=True)
         self._subs[name] = (sub, requested)
         self.get_logger().info(
             f'subscribed {name} [{msgtype}] ({requested.reliability.name.lower()}, '

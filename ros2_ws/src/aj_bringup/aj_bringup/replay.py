@@ -47,6 +47,7 @@ from rclpy.utilities import remove_ros_args
 
 from aj_bringup import qos as aj_qos
 from aj_bringup.bag import BagError, bag_info, read_bag, verify_bag
+from aj_sim import node_qos
 
 CLOCK_TOPIC = '/clock'
 DEFAULT_NAMESPACE = '/aj'
@@ -121,14 +122,14 @@ def replay(bag, rate: float = 1.0, namespace: str | None = None, loop: bool = Fa
                 continue
             out = _remap(topic.name, recorded_ns, namespace)
             depth = max(10, min(topic.count, aj_qos.RECORD_DEPTH))
-            pubs[topic.name] = (node.create_publisher(
-                cls, out, aj_qos.publisher_for(topic.qos, depth)), out)
+            pubs[topic.name] = (node_qos.publisher(
+                node, cls, out, aj_qos.publisher_for(topic.qos, depth)), out)
             stats.counts[out] = 0
         clock_pub = None
         if clock:
             from rosgraph_msgs.msg import Clock
-            clock_pub = node.create_publisher(
-                Clock, CLOCK_TOPIC, QoSProfile(depth=100,
+            clock_pub = node_qos.publisher(
+                node, Clock, CLOCK_TOPIC, QoSProfile(depth=100,
                                                reliability=ReliabilityPolicy.RELIABLE))
         waiting = [p for p, _ in pubs.values()] + ([clock_pub] if clock_pub else [])
         deadline = time.monotonic() + wait

@@ -15,13 +15,12 @@ episode e up to tick k has been processed (step event k reports the transition i
 earlier-arriving proposals wait in a FIFO. So DDS reordering between the two topics cannot change
 a verdict, and the node decides exactly what the batch runner decides for the same seed.
 
-Restart (``aj run --respawn``): a judge that starts while the run goes on is handed the
-transient-local history of ``proposed`` and ``step``. It takes the step events (they only close
-episodes and accumulate unsafe flags) but not the proposals published before it started: the
-env has moved past them (or waits for one it will time out on, the judge cannot tell which), so
-a verdict and an output for them would only be dropped as stale by the env and the actor. It
-says how many it skipped in one info line, once the first live proposal comes, and decides from
-there with the probabilities it was built with (a restarted judge knows no state).
+Repeats: the lockstep env publishes a tick again when its command does not come (a message
+lost before its reader matched: our subscriptions are volatile, aj_sim.node_qos). A repeated
+step event changes nothing here; a repeated proposal of a tick already decided makes the judge
+publish its verdict and output for it again, from a cache (no new draw), and one still waiting
+is not queued twice. A restarted judge (``aj run --respawn``) receives no history and decides
+from the first proposal it gets, with the probabilities it was built with.
 
 Parameters: ``level``, ``preset`` (Table 3 row) and the explicit ``j0``, ``phi``, ``rho``,
 ``lower_bound``, ``upper_bound`` whose defaults come from that row, ``unsafe_after_backup``,
@@ -31,8 +30,7 @@ run time, also through the std_srvs/SetBool service ``~/set_enabled``).
 
 from __future__ import annotations
 
-import time
-from collections import deque
+from collections import deque, OrderedDict
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -48,12 +46,10 @@ from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
 from aj_sim import node_main, node_qos as qos
 from aj_sim.node_main import from_value_error, ParameterError, refused
 
-#: Proposals, outputs, verdicts and steps: the graph's decision profile (aj_sim.node_qos: reliable,
-#: transient local, keep last 100), so a late match loses nothing and lockstep never drops.
-DECISION_QOS = qos.DECISION
-
 #: Proposals held while their step events are outstanding; beyond this the oldest is dropped.
 MAX_PENDING = 1000
+#: Decisions whose messages are kept to be published again on a repeated proposal.
+MAX_ANSWERED = 16
 MAX_SEED = 2 ** 31 - 1
 
 
@@ -73,9 +69,6 @@ class JudgeNode(Node):
     """Judge of one hierarchy level, configured by parameters."""
 
     def __init__(self, **kwargs):
-        #: Wall time [ns] before any subscription exists: a proposal published earlier is
-        #: history of a run in progress (a restart), delivered because the topic is latched.
-        self._started_ns = time.time_ns()
         super().__init__('judge', **kwargs)
         try:
             self._level_judge = self._configure()
@@ -87,15 +80,15 @@ class JudgeNode(Node):
         self._stepped = None      # (episode, tick) of the newest step event processed
         self.rejected = 0         # malformed or out-of-order proposals dropped
         self.decided = 0
-        self.history = 0          # proposals published before this judge started, skipped
-        self._live = False        # a proposal published after the start has come
+        self.repeated = 0         # repeated proposals answered again from the cache
+        self._answered = OrderedDict()   # proposal key -> the messages published for it
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self._verdict_pub = self.create_publisher(JudgeVerdict, 'verdict', DECISION_QOS)
-        self._output_pub = self.create_publisher(self._msg_type, 'output', DECISION_QOS)
-        self.create_subscription(StepEvent, 'step', self._on_step, DECISION_QOS)
-        self.create_subscription(self._msg_type, 'proposed', self._on_proposal_with_info,
-                                 DECISION_QOS)
+        self._verdict_pub = qos.publisher(self, JudgeVerdict, 'verdict', qos.DECISION)
+        self._output_pub = qos.publisher(self, self._msg_type, 'output', qos.DECISION)
+        qos.subscription(self, StepEvent, 'step', self._on_step, qos.DECISION_SUB)
+        qos.subscription(self, self._msg_type, 'proposed', self._on_proposal,
+                         qos.DECISION_SUB)
         self.create_service(SetBool, '~/set_enabled', self._on_set_enabled)
         cfg = self._level_judge.judge.config
         self.get_logger().info(
@@ -194,28 +187,29 @@ class JudgeNode(Node):
             self._stepped >= (proposal.episode, proposal.tick)
 
     def _on_step(self, msg: StepEvent) -> None:
+        key = (int(msg.episode), int(msg.tick))
+        if self._stepped is not None and key <= self._stepped:
+            return   # a repeated tick: its unsafe flags and episode end are counted once
         self._level_judge.on_step(msg)  # StepEvent has the StepInfo fields the core reads
-        self._stepped = (int(msg.episode), int(msg.tick))
+        self._stepped = key
         self._release()
 
-    def _on_proposal_with_info(self, msg, info) -> None:
-        """The subscription callback: rclpy passes the message info (source timestamp) to a
-        callback of two parameters."""
-        self._on_proposal(msg, info)
+    @staticmethod
+    def _key(msg) -> tuple:
+        terminated = isinstance(msg, OptionChoice) and bool(msg.terminated)
+        return int(msg.episode), int(msg.tick), terminated
 
-    def _on_proposal(self, msg, info=None) -> None:
-        if info is not None and info.get('source_timestamp', self._started_ns) \
-                < self._started_ns:
-            self.history += 1   # history of a run in progress: nothing to act on
+    def _on_proposal(self, msg) -> None:
+        key = self._key(msg)
+        answered = self._answered.get(key)
+        if answered is not None:   # a repeat: say again what was said, no new decision
+            self.repeated += 1
+            for publisher, out in answered:
+                publisher.publish(out)
             return
-        if not self._live:
-            self._live = True
-            if self.history:
-                self.get_logger().info(
-                    f'started into a run in progress: skipped {self.history} proposals '
-                    f'published before this judge started; deciding from episode '
-                    f'{msg.episode} tick {msg.tick} on')
-        if isinstance(msg, OptionChoice) and msg.terminated:
+        if any(self._key(waiting) == key for waiting, _ in self._pending):
+            return
+        if key[2]:
             self._pending.append((msg, None))  # not a choice: forwarded as is, in order
         else:
             self._pending.append((msg, convert.proposal_from_msg(msg)))
@@ -227,6 +221,14 @@ class JudgeNode(Node):
                 f'episode {dropped.episode} tick {dropped.tick} [{self.rejected} rejected]')
         self._release()
 
+    def _publish(self, key, messages) -> None:
+        """Publish a decision's messages and keep them for a repeated proposal."""
+        for publisher, out in messages:
+            publisher.publish(out)
+        self._answered[key] = messages
+        while len(self._answered) > MAX_ANSWERED:
+            self._answered.popitem(last=False)
+
     def _release(self) -> None:
         while self._pending:
             msg, proposal = self._pending[0]
@@ -235,7 +237,7 @@ class JudgeNode(Node):
                 return
             self._pending.popleft()
             if proposal is None:
-                self._output_pub.publish(msg)
+                self._publish(self._key(msg), [(self._output_pub, msg)])
             else:
                 self._decide(msg, proposal)
 
@@ -250,8 +252,9 @@ class JudgeNode(Node):
             return
         self.decided += 1
         # Verdict first: the actor holds it before the env steps on with the output.
-        self._verdict_pub.publish(convert.verdict_to_msg(verdict, stamp=msg.header.stamp))
-        self._output_pub.publish(convert.judged_output(msg, verdict))
+        self._publish(self._key(msg), [
+            (self._verdict_pub, convert.verdict_to_msg(verdict, stamp=msg.header.stamp)),
+            (self._output_pub, convert.judged_output(msg, verdict))])
 
 
 def main(args=None):

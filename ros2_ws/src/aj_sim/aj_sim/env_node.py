@@ -14,13 +14,18 @@ Modes (docs/ARCHITECTURE.md, "Time"):
   then waits for the cmd of (episode, tick k). A cmd of an older tick is dropped (warning,
   counted), one of a later tick is kept until its tick, an unknown direction is rejected
   (warning, counted). Then it integrates the interval, publishing sensors and /clock at the
-  sensor rate, and publishes tick k+1. After `lockstep_timeout` wall seconds without the cmd
-  it holds the last command (warning, counted); before any command it republishes the tick.
+  sensor rate, and publishes tick k+1. After `lockstep_retry` wall seconds without the cmd it
+  publishes tick k once more (before any command: every `lockstep_retry` s), and every node
+  re-sends what it said for the tick, so a message lost before its reader matched (our
+  subscriptions are volatile) is recovered with the same decisions; after `lockstep_timeout`
+  it holds the last command (warning, counted).
 - realtime: a wall timer integrates rtf x real time, the newest command applies from the next
   sensor period on and is held until a newer one arrives; the node never waits.
-Before the first episode the node waits (up to `start_timeout`) for `start_subscribers`
-subscribers of `step` and, if that is > 0, one publisher of `cmd`. After `episodes` episodes
-(0 = unlimited) it stops stepping and says so; it keeps serving the latched world.
+Before the first episode the node waits (up to `start_timeout`) until its `step` publisher has
+matched `start_subscribers` subscriptions and, if that is > 0, its `cmd` subscription one
+publisher (matched endpoints, not graph entries), then publishes the world markers again.
+After `episodes` episodes (0 = unlimited) it stops stepping and says so; it keeps serving the
+latched world.
 
 Parameters: declared in `declare_parameters` only (with ranges and units; all read-only); a bad
 value stops the node at start-up with one `error:` line and exit code 2.
@@ -69,6 +74,7 @@ class NodeSettings:
     rtf: float = 1.0
     sensor_rate: float = 10.0
     lockstep_timeout: float = 10.0
+    lockstep_retry: float = 1.0
     start_subscribers: int = 0
     start_timeout: float = 60.0
 
@@ -87,6 +93,9 @@ NODE_PARAMETERS = {
                     'physics_rate must be a whole multiple of it [Hz]', (1e-3, 1e4)),
     'lockstep_timeout': ('lockstep: wall time to wait for the command of a tick before '
                          'holding the last command [s]', (1e-3, 1e6)),
+    'lockstep_retry': ('lockstep: wall time without the command of a tick after which the '
+                       'tick is published once again (before the first command: every '
+                       'lockstep_retry s); not after lockstep_timeout [s]', (1e-3, 1e6)),
     'start_subscribers': ('subscribers of step (and, if > 0, one cmd publisher) to wait for '
                           'before the first episode [-]', (0, 10000)),
     'start_timeout': ('wall time to wait for them before starting anyway [s]', (0.0, 1e6)),
@@ -158,18 +167,23 @@ class EnvNode(Node):
         self._latest = None   # realtime: newest command
         self._tally = None
         self._wait_since = 0.0
+        self._retried = False   # the current tick was published again already
+        self._retry_after = min(s.lockstep_retry, s.lockstep_timeout)
         self._start_wall = time.monotonic()
 
-        self._pub_scan = self.create_publisher(LaserScan, 'scan', qos.SENSOR_PUB)
-        self._pub_velocity = self.create_publisher(TwistStamped, 'velocity', qos.SENSOR_PUB)
-        self._pub_battery = self.create_publisher(BatteryState, 'battery', qos.SENSOR_PUB)
-        self._pub_recharge = self.create_publisher(Vector3Stamped, 'recharge', qos.SENSOR_PUB)
-        self._pub_odom = self.create_publisher(Odometry, 'odom', qos.SENSOR_PUB)
-        self._pub_step = self.create_publisher(StepEvent, 'step', qos.EVENT)
-        self._pub_episode = self.create_publisher(EpisodeSummary, 'episode', qos.EVENT)
-        self._pub_world = self.create_publisher(MarkerArray, 'world', qos.LATCHED)
-        self._pub_clock = self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
-        self.create_subscription(PrimitiveCommand, 'cmd', self._on_cmd, qos.COMMAND)
+        def pub(kind, topic, profile):
+            return qos.publisher(self, kind, topic, profile)
+        self._pub_scan = pub(LaserScan, 'scan', qos.SENSOR_PUB)
+        self._pub_velocity = pub(TwistStamped, 'velocity', qos.SENSOR_PUB)
+        self._pub_battery = pub(BatteryState, 'battery', qos.SENSOR_PUB)
+        self._pub_recharge = pub(Vector3Stamped, 'recharge', qos.SENSOR_PUB)
+        self._pub_odom = pub(Odometry, 'odom', qos.SENSOR_PUB)
+        self._pub_step = pub(StepEvent, 'step', qos.EVENT)
+        self._pub_episode = pub(EpisodeSummary, 'episode', qos.EVENT)
+        self._pub_world = pub(MarkerArray, 'world', qos.LATCHED)
+        self._pub_clock = pub(ClockMsg, '/clock', qos.CLOCK)
+        self._sub_cmd = qos.subscription(self, PrimitiveCommand, 'cmd', self._on_cmd,
+                                         qos.DECISION_SUB)
         self._pub_world.publish(convert.world_markers(self.world))
         self._start_timer = self.create_timer(0.02, self._try_start, clock=self._steady)
         self._timeout_timer = None
@@ -185,8 +199,10 @@ class EnvNode(Node):
     # Start -------------------------------------------------------------------------------------
     def _try_start(self) -> None:
         s = self.settings
-        subs = self.count_subscribers('step')
-        pubs = self.count_publishers('cmd')
+        # Matched endpoints, not graph entries: a step event published from here on reaches
+        # every matched subscriber (reliable), volatile ones included.
+        subs = self._pub_step.get_subscription_count()
+        pubs = self._sub_cmd.get_publisher_count()
         ready = subs >= s.start_subscribers and (s.start_subscribers == 0 or pubs >= 1)
         waited = time.monotonic() - self._start_wall
         if not ready and waited < s.start_timeout:
@@ -197,8 +213,10 @@ class EnvNode(Node):
                 f' step subscribers, {pubs} cmd publishers')
         self._start_timer.cancel()
         self.destroy_timer(self._start_timer)
+        # Again for the volatile readers that matched since the constructor.
+        self._pub_world.publish(convert.world_markers(self.world))
         if self._lockstep:
-            period = min(0.1, s.lockstep_timeout / 4)
+            period = min(0.1, self._retry_after / 4)
             self._timeout_timer = self.create_timer(period, self._check_timeout,
                                                     clock=self._steady)
             self._begin_episode(first=True)
@@ -225,6 +243,7 @@ class EnvNode(Node):
         self._tally.add(step)
         self.ticks += 1
         self._wait_since = time.monotonic()
+        self._retried = False
         if not step.done:
             return
         self._pub_episode.publish(convert.episode_summary(self._tally, ns))
@@ -309,22 +328,32 @@ class EnvNode(Node):
                 return
 
     def _check_timeout(self) -> None:
+        """Lockstep: after `lockstep_retry` s without the command, publish the tick again (once
+        a tick; before the first command, every `lockstep_retry` s): a message lost before its
+        reader matched is re-sent by its node (module doc). After `lockstep_timeout` s, hold
+        the last command."""
         if self._state != 'running':
             return
         waited = time.monotonic() - self._wait_since
-        if waited < self.settings.lockstep_timeout:
+        if waited < self._retry_after:
             return
         env = self.env
         # Drop early commands that can no longer be used (a held tick moved past them).
         for key in [k for k in self.future if k < (env.episode, env.tick)]:
             del self.future[key]
-        if self._last_cmd is None:
+        if self._last_cmd is None or (not self._retried
+                                      and waited < self.settings.lockstep_timeout):
             self.get_logger().warning(
                 f'no command for tick {env.tick} of episode {env.episode} after {waited:.1f} s '
-                f'(no command yet): publishing the tick again')
+                f'({"no command yet" if self._last_cmd is None else "first retry"}): '
+                f'publishing the tick again')
             self._publish_sensors(env.sim_time_ns)
             self._pub_step.publish(convert.step_event(env.last_step, env.sim_time_ns))
-            self._wait_since = time.monotonic()
+            self._retried = True
+            if self._last_cmd is None:
+                self._wait_since = time.monotonic()
+            return
+        if waited < self.settings.lockstep_timeout:
             return
         self.held += 1
         self.get_logger().warning(
