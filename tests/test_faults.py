@@ -11,7 +11,7 @@
 - `--respawn`: a killed judge is restarted and the run finishes; while it is gone the env,
   waiting in lockstep, times out, holds the last command and warns. A killed tactician,
   strategist or root is restarted and takes its level over at the first tick after its start
-  (history skipped).
+  (its subscriptions are volatile: no history).
 - SIGKILL of the runner itself: every node gets SIGTERM from the kernel (procs: PDEATHSIG), no
   orphan is left, and the recorder closes a complete bag.
 - Start order: nodes started in any order and with delays find each other and the run equals
@@ -221,13 +221,10 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
     summary = env_summary(log)
     assert summary is not None and summary['held'] == len(held) >= 1, summary
     assert summary['episodes'] == 3
-    # the new judge decided none of the latched history and said so in one line; the env may
-    # still drop as stale what the actor proposed while the new judge was being discovered
-    # (published after its start, so not history: at most one per tick held), never the history
+    # the new judge subscribes volatile: it gets no history, so it decides none of it; the env
+    # may still drop as stale what the actor proposed while the new judge was being discovered
+    # (at most one per tick held)
     assert summary['stale'] <= summary['held'], summary
-    skipped = re.findall(r'\[INFO\].*started into a run in progress: skipped (\d+) proposals',
-                         judge_log)
-    assert len(skipped) == 1 and int(skipped[0]) >= 1, judge_log[-2000:]
     assert 'rejected' not in judge_log and 'Traceback' not in judge_log
     figures(f'respawn judge: {len(held)} ticks held by the env (timeout 0.3 s) while the judge '
             f'restarted; {summary}')
@@ -239,21 +236,17 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
 def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, preset, name):
     """A respawned learner starts with an empty table; it must at least take over its level.
 
-    The new node is handed the transient-local history of its decision topics (`step`,
-    `strategy`, the statuses of the level below), whose sensor readings never come (sensor
-    topics are volatile): it skips those ticks, says so in one line, and resumes at the first
-    tick published after it started; a level that waits for the restarted one gives up the tick
-    the env moved past and asks again (aj_agent.sync)."""
+    The new node subscribes volatile (aj_sim.node_qos): it gets no history and takes its level
+    over at the first tick it holds every input of; a level that waits for the restarted one
+    gives up the tick the env moved past and asks again (aj_agent.sync)."""
     env = child_env(AJ_LOCKSTEP_TIMEOUT=0.3)
     run = AjRun(preset, *RUN[1:], '--respawn', out=tmp_path / 'run', env=env)
     try:
         run.wait_for(rf'^episode 1/{EPISODES}:', 120)
         run.kill(name)
         run.wait_for(rf"^warning: node '{name}' exited with code -9", 30)
-        # the new node starts, matches, skips the history and resumes (one line); then the
-        # env must not hold another command
+        # the new node starts and matches; then the env must not hold another command
         assert wait_until(lambda: run.log(name).count(f'{name}: seed') >= 2, 30)
-        assert wait_until(lambda: 'resumed at episode' in run.log(name), 30), run.log(name)
         # Its level's peers (the judge above all) may take a moment more to match the new
         # node; then the env must stop holding: the count stays put over a 2 s window (looked
         # for during at most 30 s; the graph runs about 250 ticks/s, so a held tick would show).
@@ -275,10 +268,12 @@ def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, preset, name):
     log = run.log(name)
     resumed = re.findall(r'skipped (\d+) ticks from episode \d+ tick \d+ on: their sensor '
                          r'readings never came .*; resumed at episode (\d+) tick (\d+)', log)
-    assert len(resumed) == 1, log[-3000:]
+    # volatile subscriptions: no history; at most the tick whose readings came before its
+    # sensor subscriptions matched is skipped, in one line
+    assert len(resumed) <= 1, log[-3000:]
     assert 'Traceback' not in log
-    figures(f'respawn {name}: skipped {resumed[0][0]} history ticks, resumed at episode '
-            f'{resumed[0][1]} tick {resumed[0][2]}; the env held {held} ticks in all')
+    figures(f'respawn {name}: skipped {resumed[0][0] if resumed else 0} ticks; the env held '
+            f'{held} ticks in all')
 
 
 def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros_domain):

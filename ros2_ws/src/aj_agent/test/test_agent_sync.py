@@ -278,7 +278,10 @@ def test_assembler_matches_exact_stamps_only():
     assert a.get(10) is None
 
 
-def test_repeated_step_event_is_ignored_and_verdict_is_awaited():
+def test_repeated_step_event_says_the_last_outputs_again_and_verdict_is_awaited():
+    """The env publishes a tick again when its command does not come (a message lost before
+    its reader matched): the driver says again what it said for its newest tick, the same
+    records (no new draw), and decides nothing twice."""
     judge_level = LevelJudge.for_level('tactician', JudgeConfig(), 1, backup='constant',
                                        backup_action=2)
     agent = FlatAgent(FlatConfig(), np.random.default_rng(0))
@@ -286,9 +289,14 @@ def test_repeated_step_event_is_ignored_and_verdict_is_awaited():
     assert d.on_step(100, Step(0, battery=100.0)) == []
     out = d.on_sensor('scan', 100, (5.0, 5.0, 5.0, 5.0))
     assert [o.kind for o in out] == ['proposed'] and out[0].payload.tick == 0
-    assert d.on_step(100, Step(0)) == []  # republished tick 0: already taken
+    again = d.on_step(100, Step(0))   # republished tick 0: already taken, said again
+    assert len(again) == 1 and again[0] is out[0] and d.decisions == 1
     d.on_sensor('scan', 200, (4.0, 5.0, 5.0, 5.0))
     assert d.on_step(200, Step(1, reward=-1.0)) == []  # waits for the verdict of tick 0
+    # the verdict was lost: tick 1 comes again, the proposal of tick 0 is said again (so the
+    # judge says its verdict again)
+    again = d.on_step(200, Step(1, reward=-1.0))
+    assert len(again) == 1 and again[0] is out[0] and d.decisions == 1
     judge_level.on_step(Step(0))
     verdict = judge_level.decide(out[0].payload)
     out = d.on_verdict(verdict)

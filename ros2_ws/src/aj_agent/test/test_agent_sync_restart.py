@@ -65,8 +65,10 @@ def test_restarted_tactician_skips_history_and_resumes_at_the_live_tick():
         d.warnings[0].endswith('resumed at episode 1 tick 6')
     out = d.on_strategy(3, 6, 1)
     assert [(o.kind, o.payload.tick, o.payload.option) for o in out] == [('proposed', 6, 3)]
-    # a republished history tick is old now
-    assert d.on_step(44 * S, Step(5, 1)) == []
+    # tick 6 published again: what was said for it is said again, nothing is decided anew
+    again = d.on_step(45 * S, Step(6, 1, battery=90.0))
+    assert [(o.kind, o.payload.tick) for o in again] == [('status', 6), ('proposed', 6)]
+    assert d.decisions == 1
 
 
 def test_tactician_gives_up_a_strategy_once_the_env_moved_on():

@@ -327,10 +327,11 @@ def test_bad_parameters_exit_2_with_one_line(tmp_path, domain, params, name):
     assert 'Traceback' not in out.stderr
 
 
-def test_a_restarted_judge_skips_the_history_of_a_run_in_progress(tmp_path, domain):
-    """A judge started while the run goes on (aj run --respawn) is handed the latched history
-    of `proposed` and `step`: it decides none of those proposals (no verdict, no output for
-    the env to drop as stale), says so in one info line, and judges the live ticks."""
+def test_a_restarted_judge_gets_no_history_of_a_run_in_progress(tmp_path, domain):
+    """A judge started while the run goes on (aj run --respawn) subscribes volatile
+    (aj_sim.node_qos): it receives none of the proposals and steps published before it, so it
+    decides none of them (no verdict, no output for the env to drop as stale), and judges the
+    live ticks."""
     seed = 5
     harness = Harness(PrimitiveCommand)
     judge = None
@@ -358,10 +359,6 @@ def test_a_restarted_judge_skips_the_history_of_a_run_in_progress(tmp_path, doma
         assert [v.tick for v in harness.verdicts] == list(range(history, history + 5))
         assert judge.stop() == 0
         log = judge.output()
-        lines = [line for line in log.splitlines() if 'run in progress' in line]
-        assert lines and len(lines) == 1, log
-        assert '[INFO]' in lines[0] and f'skipped {history} proposals' in lines[0] and \
-            f'deciding from episode 0 tick {history} on' in lines[0], lines[0]
         assert 'rejected' not in log and 'WARN' not in log and 'Traceback' not in log, log
     finally:
         harness.close()

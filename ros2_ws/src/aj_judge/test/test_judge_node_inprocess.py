@@ -126,6 +126,34 @@ def test_proposal_waits_for_its_step(context):
     node.destroy_node()
 
 
+def test_a_repeated_tick_is_answered_again_from_the_cache(context):
+    """The lockstep env publishes a tick again when its command does not come: a repeated
+    step event is counted once, a repeated proposal gets the same verdict and output again
+    (no new draw), one still waiting is not queued twice."""
+    node, sent = make_node(context, level='tactician', seed=SEED)
+    collided = msgs.StepEvent(tick=0, episode=0, collision=True, impact_speed=1.0)
+    node._on_step(collided)
+    first = msgs.PrimitiveCommand(direction=1, option=0, tick=0, state_key='a')
+    node._on_proposal(first)
+    node._on_step(collided)              # repeated: its collision is not counted twice
+    node._on_proposal(first)             # repeated: said again
+    assert [kind for kind, _ in sent] == ['verdict', 'output'] * 2
+    assert sent[2][1] is sent[0][1] and sent[3][1] is sent[1][1] and node.repeated == 1
+    # state 'a' again: a collision counted twice would punish it instead of forgiving it
+    later = msgs.PrimitiveCommand(direction=3, option=0, tick=1, state_key='a')
+    node._on_proposal(later)
+    node._on_proposal(later)             # waits for step 1: queued once
+    node._on_step(msgs.StepEvent(tick=1, episode=0, impact_speed=math.nan))
+    assert [kind for kind, _ in sent] == ['verdict', 'output'] * 3 and node.decided == 2
+    ref = LevelJudge.for_level('tactician', TABLE3[1], SEED)
+    ref.on_step(collided)
+    ref.decide(Proposal(1, 'a', 0, 0, 0))
+    ref.on_step(msgs.StepEvent(tick=1, episode=0, impact_speed=math.nan))
+    expected = ref.decide(Proposal(3, 'a', 0, 1, 0))
+    assert sent[4][1].probability == pytest.approx(expected.probability, rel=1e-6)
+    node.destroy_node()
+
+
 def test_enabled_parameter_switches_the_judge(context):
     node, sent = make_node(context, level='tactician', seed=SEED, j0=1.0)
     node._on_step(msgs.StepEvent(tick=0, episode=0, impact_speed=math.nan))
