@@ -3,6 +3,7 @@
 Every field has a unit and an allowed range (`FIELD_RANGES`); `SimConfig.validate()` (also run on
 construction) raises a ValueError naming the field. The env node declares one ROS parameter per
 field with the same name, description and range, and `config/sim.yaml` holds the defaults.
+`load_overrides(path)` reads a user's file of fields (`--sim-config`) for runs of either kind.
 """
 
 from dataclasses import dataclass, fields
@@ -23,9 +24,9 @@ class SimConfig:
     force: float = 0.25
     """Control force along the commanded direction, held for the whole interval [N]."""
     v_max: float = 3.0
-    """Speed limit: the norm of the velocity is clamped to it (paper Table 1) [m/s]."""
+    """Speed limit: the velocity norm is clamped to it (paper Table 1); a safety bound [m/s]."""
     drag: float = 0.0
-    """Linear drag coefficient, acceleration -drag * v; substep integrator only [1/s]."""
+    """Linear air drag k: acceleration force / mass - k v (0: none; substep integrator) [1/s]."""
     command_interval: float = 1.0
     """Command interval T_i: one primitive action per interval (paper Table 1) [s]."""
     physics_rate: float = 100.0
@@ -33,7 +34,7 @@ class SimConfig:
     integrator: str = 'substep'
     """'substep' (constant acceleration per substep) or 'exact' (event-driven, drag 0) [-]."""
     restitution: float = 0.5
-    """Bounce: the normal velocity is reversed and scaled by this factor [-]."""
+    """Bounce: the normal velocity is reversed and scaled by this factor (0 stops, 1 keeps) [-]."""
     contact_speed: float = 0.05
     """A touch with normal approach speed at or below this is resting contact, no bounce [m/s]."""
     body_radius: float = 0.2
@@ -113,6 +114,10 @@ class SimConfig:
             raise ValueError('SimConfig.physics_rate: physics_rate * command_interval must be a '
                              f'whole number >= 1, got {self.physics_rate!r} * '
                              f'{self.command_interval!r} = {n!r}')
+        if self.drag * self.dt > 1.0:
+            raise ValueError('SimConfig.drag: drag * substep (1 / physics_rate) must be <= 1, '
+                             f'else a substep overshoots the terminal speed; got {self.drag!r} '
+                             f'* {self.dt!r}')
         if self.integrator == 'exact' and self.drag != 0.0:
             raise ValueError("SimConfig.drag: the 'exact' integrator needs drag == 0, "
                              f'got {self.drag!r}')
@@ -131,7 +136,7 @@ class SimConfig:
         if not isinstance(d, dict):
             raise ValueError(f'{source}: expected a mapping of SimConfig fields, got {d!r}')
         names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
+        unknown = sorted(str(key) for key in set(d) - names)
         if unknown:
             raise ValueError(f'{source}: {unknown[0]}: unknown SimConfig field '
                              f'(known: {", ".join(sorted(names))})')
@@ -197,20 +202,37 @@ def field_docs() -> dict:
     return docs
 
 
+def _read_yaml(path: Path):
+    """The parsed YAML of `path`; ValueError in one line naming the file otherwise."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ValueError(f'{path}: cannot read: {exc.strerror or exc}') from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ValueError(f'{path}: invalid YAML: {" ".join(str(exc).split())}') from None
+
+
 def load_sim_config(path) -> SimConfig:
     """Read a SimConfig from YAML: a plain mapping, or a ROS parameter file
     (`<node or /**>: {ros__parameters: {...}}`), in which only SimConfig fields are taken."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ValueError(f'{path}: cannot read: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f'{path}: invalid YAML: {exc}') from None
-    data = data or {}
+    data = _read_yaml(path) or {}
     if isinstance(data, dict) and len(data) == 1:
         (inner,) = data.values()
         if isinstance(inner, dict) and 'ros__parameters' in inner:
             names = {f.name for f in fields(SimConfig)}
             data = {k: v for k, v in (inner['ros__parameters'] or {}).items() if k in names}
     return SimConfig.from_dict(data, source=str(path))
+
+
+def load_overrides(path) -> dict:
+    """The SimConfig fields a settings file sets (`--sim-config`: a plain YAML mapping such as
+    `{drag: 0.198, restitution: 0.3}`), checked together over the defaults and typed as
+    SimConfig holds them; a ValueError in one line naming the file and the field otherwise."""
+    path = Path(path)
+    data = _read_yaml(path)
+    data = {} if data is None else data
+    config = SimConfig.from_dict(data, source=str(path))
+    return {name: getattr(config, name) for name in data}

@@ -1,8 +1,10 @@
 """Point-mass UAV dynamics with swept collisions and bounces (paper Section IV.A).
 
 The UAV is a point mass m pushed by a force f along the commanded direction for the whole
-command interval: acceleration a = f / m (0.5952 m/s^2 by default), no drag unless configured.
-The speed (vector norm) is clamped at v_max.
+command interval: acceleration a = f / m (0.5952 m/s^2 by default), minus k v with linear air
+drag k = `drag` (0 by default). The speed (vector norm) is clamped at v_max after the drag is
+applied; with drag the speed tends to f / (m k) and never exceeds it, so the clamp is a safety
+bound that acts only where f / (m k) > v_max.
 
 Collision model. The footprint is an axis-aligned square of half-width `body_radius`; every wall
 (and the implicit border walls) is inflated by that half-width, so the footprint overlaps a wall
@@ -20,8 +22,9 @@ At a contact the normal velocity component v_n (towards the wall) decides:
   this, a UAV thrusting into a wall would bounce infinitely often in finite time (Zeno).
 
 Integrators (`SimConfig.integrator`):
-- 'substep' at physics_rate: within a substep the acceleration is constant,
-  v_new = clamp(v + a dt), x += 0.5 (v + v_new) dt; the swept test uses that straight segment.
+- 'substep' at physics_rate: within a substep the acceleration is constant (with drag, taken at
+  the substep's start: a - k v), v_new = clamp(v + a dt), x += 0.5 (v + v_new) dt; the swept
+  test uses that straight segment.
 - 'exact': event-driven within each substep: exact ballistic motion, exact time of reaching
   v_max, then the exact speed-clamped motion (the velocity turns towards the thrust at constant
   speed; closed form below), exact wall-contact times. Needs drag = 0.

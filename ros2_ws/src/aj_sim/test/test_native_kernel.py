@@ -2,8 +2,8 @@
 
 Every double of the state after every command interval, every impact speed and every range is
 compared between the C kernel and the Python integrator over thousands of intervals, in every
-shipped world and in configurations that exercise drag, resting contact, zero restitution and
-the speed clamp. The kernel must be available here: a machine without it would run the
+shipped world and in configurations that exercise drag (with and without the speed clamp
+binding), resting contact, restitution 0, 0.3 and 1, contact speeds 0 to 0.8 m/s and the clamp. The kernel must be available here: a machine without it would run the
 experiments several times slower, so its absence is a failure, not a skip.
 """
 
@@ -30,6 +30,9 @@ CONFIGS = {
     'drag': SimConfig(drag=0.3),
     'no_bounce': SimConfig(restitution=0.0),
     'sticky': SimConfig(contact_speed=0.8, restitution=0.9),
+    # air drag with terminal speed just above v_max, soft bounces, a wider resting band
+    'air': SimConfig(drag=0.198, restitution=0.3, contact_speed=0.2),
+    'elastic': SimConfig(drag=0.05, restitution=1.0, contact_speed=0.3),
     'fast': SimConfig(v_max=6.0, force=2.0, physics_rate=50.0),
     'jitter': SimConfig(start_jitter=0.5, max_steps=400),
 }

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from aj_sim.config import FIELD_RANGES, SimConfig, field_docs, load_sim_config
+from aj_sim.config import FIELD_RANGES, SimConfig, field_docs, load_overrides, load_sim_config
 
 SIM_YAML = Path(__file__).resolve().parent.parent / 'config' / 'sim.yaml'
 
@@ -35,6 +35,10 @@ def test_every_field_documented_with_a_unit_and_a_range():
     ('mass', 0.0, 'must be in (0, 1000]'),
     ('v_max', -1.0, 'must be in'),
     ('restitution', 1.5, 'must be in [0, 1]'),
+    ('restitution', -0.1, 'must be in [0, 1]'),
+    ('contact_speed', -0.01, 'must be in [0, 100]'),
+    ('drag', -0.2, 'must be in [0, 100]'),
+    ('drag', 'fast', 'expected a number'),
     ('integrator', 'rk4', 'must be one of substep, exact'),
     ('battery', 1, 'expected true or false'),
     ('max_steps', 2.5, 'expected a whole number'),
@@ -78,3 +82,35 @@ def test_plain_yaml(tmp_path):
     p.write_text('restitution: 2.0\n')
     with pytest.raises(ValueError, match=f'^{p}: SimConfig.restitution'):
         load_sim_config(p)
+
+
+def test_drag_larger_than_one_per_substep_is_refused():
+    assert SimConfig(drag=100.0).drag == 100.0           # drag * dt = 1: still monotone
+    with pytest.raises(ValueError, match=r'^SimConfig.drag: drag \* substep'):
+        SimConfig(drag=2.0, physics_rate=1.0)
+
+
+def test_overrides_file_gives_only_its_keys_typed(tmp_path):
+    p = tmp_path / 's.yaml'
+    p.write_text('{drag: 0, restitution: 1, contact_speed: 0.3}\n')
+    values = load_overrides(p)
+    assert values == {'drag': 0.0, 'restitution': 1.0, 'contact_speed': 0.3}
+    assert all(type(v) is float for v in values.values())  # ROS double parameters
+    p.write_text('')
+    assert load_overrides(p) == {}
+
+
+@pytest.mark.parametrize('text,problem', [
+    ('restitution: 1.5\n', 'SimConfig.restitution: must be in [0, 1], got 1.5'),
+    ('dragg: 0.1\n', 'dragg: unknown SimConfig field'),
+    ('drag: 0.1\nintegrator: exact\n', "SimConfig.drag: the 'exact' integrator needs drag"),
+    ('[drag, 0.1]\n', 'expected a mapping of SimConfig fields'),
+    ('drag: [1\n', 'invalid YAML'),
+])
+def test_bad_overrides_file_is_one_line_naming_file_and_key(tmp_path, text, problem):
+    p = tmp_path / 's.yaml'
+    p.write_text(text)
+    with pytest.raises(ValueError) as err:
+        load_overrides(p)
+    message = str(err.value)
+    assert message.startswith(f'{p}: ') and problem in message and '\n' not in message

@@ -233,3 +233,110 @@ def test_sliding_along_a_wall_is_not_a_collision(make_world):
         _, reward, _, _, info = env.step(UP)
         assert info['collisions'] == 0
         assert info['position'][0] == 1.2 and info['position'][1] > 2.0
+
+
+# Drag, restitution and contact speed (SimConfig keys), in the C kernel and the Python alike --
+
+FAR = (-10.0, -10.0, -9.0, -9.0)  # a goal no flight reaches
+
+
+def coast(dyn, intervals):
+    """Advance whole intervals with the thrust of the last begin_interval; speeds after each."""
+    speeds = []
+    for _ in range(intervals):
+        dyn.advance(dyn.config.substeps_per_interval, FAR)
+        speeds.append(math.hypot(dyn.vx, dyn.vy))
+    return speeds
+
+
+@pytest.mark.parametrize('use_native', [True, False])
+def test_drag_from_rest_approaches_terminal_speed_from_below(big_world, use_native):
+    k = 0.3
+    terminal = A / k  # 1.984 m/s, below v_max: the clamp never acts
+    dyn = Dynamics(big_world, SimConfig(drag=k), use_native=use_native)
+    assert dyn.native == use_native
+    dyn.reset(5.0, 100.0)
+    dyn.begin_interval(RIGHT)
+    speeds = coast(dyn, 30)
+    assert all(a < b for a, b in zip(speeds, speeds[1:]))  # rises
+    assert max(speeds) < terminal                          # and never exceeds F / (m k)
+    dt = dyn.config.dt
+    for t, v in enumerate(speeds, start=1):
+        n = round(t / dt)
+        # Each substep v' = v + (a - k v) dt, so v_n = (a / k) (1 - (1 - k dt)^n) exactly...
+        assert v == pytest.approx(terminal * (1.0 - (1.0 - k * dt) ** n), rel=1e-12)
+        # ...which is the ODE's (a / k) (1 - exp(-k t)) within (a / k) k dt / (2 e).
+        assert abs(v - terminal * (1.0 - math.exp(-k * t))) <= A * dt / (2.0 * math.e)
+    assert speeds[-1] == pytest.approx(terminal, rel=2e-4)  # 1 - exp(-9)
+
+
+@pytest.mark.parametrize('use_native', [True, False])
+def test_drag_without_thrust_decays_like_exp(big_world, use_native):
+    k, v0 = 0.198, 2.0
+    dyn = Dynamics(big_world, SimConfig(drag=k), use_native=use_native)
+    dyn.reset(5.0, 100.0, v0, 0.0)
+    dyn.begin_interval(None)
+    dt = dyn.config.dt
+    for t, v in enumerate(coast(dyn, 20), start=1):
+        # (1 - k dt)^n = exp(-k t - k^2 dt t / 2 - ...): relative error below k^2 dt t.
+        assert v == pytest.approx(v0 * math.exp(-k * t), rel=k * k * dt * t)
+        assert v < v0 * math.exp(-k * t)
+    # It coasts to a stop by itself: distance v0 / k (1 - exp(-k t)) -> 10.1 m.
+    assert dyn.x - 5.0 == pytest.approx(v0 / k * (1.0 - math.exp(-20 * k)), rel=2e-3)
+    assert dyn.vy == 0.0
+
+
+@pytest.mark.parametrize('use_native', [True, False])
+def test_drag_at_force_over_mass_vmax_keeps_below_the_clamp(big_world, use_native):
+    # k = F / (m v_max): the terminal speed is v_max itself, approached from below, so the
+    # clamp (v_max stays the safety bound) never binds.
+    config = SimConfig(drag=A / 3.0)
+    dyn = Dynamics(big_world, config, use_native=use_native)
+    dyn.reset(5.0, 100.0)
+    dyn.begin_interval(RIGHT)
+    speeds = coast(dyn, 60)
+    assert max(speeds) < 3.0 and speeds[-1] > 2.999
+    no_drag = Dynamics(big_world, SimConfig(), use_native=use_native)
+    no_drag.reset(5.0, 100.0)
+    no_drag.begin_interval(RIGHT)
+    assert coast(no_drag, 6)[-1] == 3.0  # without drag the clamp holds it at v_max
+
+
+@pytest.mark.parametrize('use_native', [True, False])
+@pytest.mark.parametrize('restitution', [0.0, 1.0])
+def test_restitution_scales_the_rebound(make_world, use_native, restitution):
+    # No thrust, v = (2.0, 0.5) towards a face 1.0 m ahead: contact after 0.5 s, then 0.5 s
+    # more at the rebound velocity (-e 2.0, 0.5).
+    world = make_world(walls=[(10.0, 0.0, 11.0, 20.0)], start=(8.8, 5.0))
+    dyn = Dynamics(world, SimConfig(restitution=restitution), use_native=use_native)
+    dyn.reset(8.8, 5.0, 2.0, 0.5)
+    dyn.begin_interval(None)
+    dyn.advance(dyn.config.substeps_per_interval, FAR)
+    assert dyn.impacts == [pytest.approx(math.hypot(2.0, 0.5))]  # a bounce either way
+    assert dyn.vx == pytest.approx(-2.0 * restitution) and dyn.vy == pytest.approx(0.5)
+    assert dyn.x == pytest.approx(9.8 - restitution * 2.0 * 0.5)  # 9.8: stays on the face
+    assert dyn.y == pytest.approx(5.5)
+
+
+@pytest.mark.parametrize('use_native', [True, False])
+def test_touch_below_contact_speed_is_resting_not_a_bounce(make_world, use_native):
+    # Approach at 0.3 m/s: a bounce at the default contact speed (0.05 m/s), resting contact
+    # (no impact, normal velocity zeroed, tangential kept) at contact_speed 0.5 m/s.
+    world = make_world(walls=[(10.0, 0.0, 11.0, 20.0)], start=(9.6, 5.0))
+    for contact_speed, bounced in ((0.05, True), (0.5, False)):
+        config = SimConfig(contact_speed=contact_speed)
+        dyn = Dynamics(world, config, use_native=use_native)
+        dyn.reset(9.6, 5.0, 0.3, 0.4)
+        dyn.begin_interval(None)
+        dyn.advance(config.substeps_per_interval, FAR)
+        if bounced:
+            assert dyn.impacts == [pytest.approx(0.5)] and dyn.resting_contacts == 0
+            assert dyn.vx == pytest.approx(-0.15)
+        else:
+            assert dyn.impacts == [] and dyn.resting_contacts == 1
+            assert (dyn.x, dyn.vx) == (9.8, 0.0) and dyn.vy == pytest.approx(0.4)
+    env = UavEnv(world, SimConfig(contact_speed=0.5))
+    env.reset()
+    env._dyn.vx = 0.3  # the same touch through the env: no collision, an ordinary reward
+    _, reward, _, _, info = env.step(DOWN)
+    assert info['collisions'] == 0 and reward == -1.0
