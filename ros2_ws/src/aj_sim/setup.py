@@ -27,5 +27,10 @@ setup(
         'console_scripts': [
             'env = aj_sim.env_node:main',
         ],
+        # Gymnasium's plugin group (read by Gymnasium releases that load plugins; the pinned
+        # 1.4 does not: import aj_sim.gym_env, or make 'aj_sim.gym_env:aj/UavNav-v0').
+        'gymnasium.envs': [
+            'aj_sim = aj_sim.gym_env:register_envs',
+        ],
     },
 )
