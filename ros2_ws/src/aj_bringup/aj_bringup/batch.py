@@ -14,16 +14,11 @@ from aj_bringup.presets import RunSpec
 
 
 def make_env(spec: RunSpec):
-    """The env core of a run: the spec's world and its battery / step-cap settings."""
-    from aj_sim.config import SimConfig
+    """The env core of a run: the spec's world and SimConfig (`RunSpec.sim`)."""
     from aj_sim.env import UavEnv
     from aj_sim.world import load_world
-    overrides = {'battery': spec.battery_on}
-    if spec.max_steps is not None:
-        overrides['max_steps'] = spec.max_steps
-    config = SimConfig(**overrides)
-    config.validate()
-    return UavEnv(load_world(spec.world_path), config)
+    config = spec.sim
+    return UavEnv(load_world(spec.world_path, body_radius=config.body_radius), config)
 
 
 def make_judges(spec: RunSpec) -> dict:

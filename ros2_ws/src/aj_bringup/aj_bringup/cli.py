@@ -1,15 +1,17 @@
 """The `aj` command line: run the graph, run experiments in-process, report, replay, bench.
 
     aj run [PRESET] [--episodes N] [--seed S] [--judge LEVEL=on|off]... [--judge-preset ROW]
-           [--mode lockstep|realtime] [--rtf X] [--world WORLD] [--battery] [--out DIR]
+           [--mode lockstep|realtime] [--rtf X] [--world WORLD] [--battery]
+           [--agent-config FILE] [--sim-config FILE] [--out DIR]
     aj experiment STUDY|PRESET [--episodes N] [--trials T] [--seed S] [--workers W]
-           [--judge-preset ROW] [--battery] [--out DIR]
+           [--judge-preset ROW] [--battery] [--agent-config FILE] [--sim-config FILE]
+           [--out DIR]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
     aj bag reindex BAG
     aj bench [env|agents|graph]
     aj world stats WORLD [--trials N] [--episodes E] [--seed S] [--max-steps M] [--workers W]
-           [--json] [--out FILE]
+           [--sim-config FILE] [--json] [--out FILE]
 
 A user's mistake (bad flag, value out of range, missing file) prints one line starting
 `error:` and exits with status 2; no traceback.
@@ -20,6 +22,7 @@ import os
 import sys
 
 EXIT_USAGE = 2
+SIM_CONFIG_HELP = 'physics settings (YAML mapping of SimConfig fields, e.g. {drag: 0.198})'
 
 
 class UsageError(Exception):
@@ -126,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help='episode step cap [command intervals]')
     run.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
                      help='agent settings (YAML: flat/tactician/strategist/root sections)')
+    run.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
+                     help=SIM_CONFIG_HELP)
     run.add_argument('--out', default=None, help='run folder (bag in OUT/bag/)')
     run.add_argument('--no-record', action='store_true', help='do not record a bag')
     run.add_argument('--respawn', action='store_true',
@@ -143,6 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument('--max-steps', type=_positive_int, default=None)
     exp.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
                      help='agent settings (YAML: flat/tactician/strategist/root sections)')
+    exp.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
+                     help=SIM_CONFIG_HELP)
     exp.add_argument('--out', default=None)
 
     rep = sub.add_parser('report', help='tables and figures of a bag, a run or an experiment')
@@ -175,6 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
     stats.add_argument('--max-steps', type=_positive_int, default=None,
                        help="episode step cap [command intervals] (default: the env's)")
     stats.add_argument('--workers', type=_positive_int, default=None)
+    stats.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
+                       help=SIM_CONFIG_HELP)
     stats.add_argument('--json', action='store_true', help='print the figures as JSON')
     stats.add_argument('--out', default=None, metavar='FILE', help='write the JSON to FILE')
     return parser
@@ -186,7 +195,7 @@ def _cmd_run(args) -> int:
     spec = RunSpec(preset=args.preset, episodes=args.episodes, seed=args.seed,
                    judge_row=args.judge_preset, battery=True if args.battery else None,
                    world=args.world, max_steps=args.max_steps, mode=args.mode, rtf=args.rtf,
-                   agent_config=args.agent_config)
+                   agent_config=args.agent_config, sim_config=args.sim_config)
     spec = spec.with_judge_switches(dict(args.judge)).validate()
     return run_graph(spec, out=args.out, record=not args.no_record, respawn=args.respawn)
 
@@ -196,7 +205,7 @@ def _cmd_experiment(args) -> int:
     return run_experiment(args.target, episodes=args.episodes, trials=args.trials,
                           seed=args.seed, workers=args.workers, judge_row=args.judge_preset,
                           battery=args.battery, world=args.world, max_steps=args.max_steps,
-                          agent_config=args.agent_config,
+                          agent_config=args.agent_config, sim_config=args.sim_config,
                           out=args.out)
 
 
@@ -225,7 +234,7 @@ def _cmd_world(args) -> int:
     from aj_bringup.world_stats import run_world_stats
     return run_world_stats(args.world, trials=args.trials, episodes=args.episodes,
                            seed=args.seed, max_steps=args.max_steps, workers=args.workers,
-                           as_json=args.json, out=args.out)
+                           as_json=args.json, out=args.out, sim_config=args.sim_config)
 
 
 COMMANDS = {'run': _cmd_run, 'experiment': _cmd_experiment, 'report': _cmd_report,

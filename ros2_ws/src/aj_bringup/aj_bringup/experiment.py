@@ -104,7 +104,7 @@ def is_done(task: Task) -> bool:
 
 #: The run.json fields that define a trial; a resumed experiment must ask for the same ones.
 DEFINING = ('preset', 'episodes', 'seed', 'judged_levels', 'judge_row', 'battery', 'world',
-            'max_steps', 'agent_config')
+            'max_steps', 'agent_config', 'sim_config')
 
 
 def check_resumable(task: Task) -> None:
@@ -226,14 +226,16 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
                    workers: int | None = None, judge_row: int = 1, battery: bool = False,
                    world: str | None = None, max_steps: int | None = None,
                    agent_config: str | None = None, out: str | None = None,
-                   report: bool = True, quiet: bool = False) -> int:
+                   report: bool = True, quiet: bool = False,
+                   sim_config: str | None = None) -> int:
     """Run (or resume) an experiment and write its report; return the exit status."""
     if target not in STUDIES and target not in PRESETS:
         raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
                          f'{", ".join(STUDIES)}; presets: {", ".join(PRESETS)}')
     base = RunSpec(preset='shrl', episodes=episodes, seed=seed, judge_row=judge_row,
                    battery=True if battery else None, world=world, max_steps=max_steps,
-                   agent_config=os.path.abspath(agent_config) if agent_config else None)
+                   agent_config=os.path.abspath(agent_config) if agent_config else None,
+                   sim_config=os.path.abspath(sim_config) if sim_config else None)
     if target in PRESETS:
         dataclasses.replace(base, preset=target).validate()
     else:
@@ -259,7 +261,8 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
     with open(os.path.join(out, 'experiment.json'), 'w') as f:
         json.dump({'target': target, 'episodes': episodes, 'trials': trials, 'seed': seed,
                    'judge_row': judge_row, 'battery': battery, 'world': world,
-                   'max_steps': max_steps, 'agent_config': base.meta()['agent_config']},
+                   'max_steps': max_steps, 'agent_config': base.meta()['agent_config'],
+                   'sim_config': base.meta()['sim_config']},
                   f, indent=2, sort_keys=True)
         f.write('\n')
     if not quiet:

@@ -114,10 +114,11 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
     sim_time = spec.mode != 'lockstep'
     common = {'use_sim_time': sim_time, 'seed': spec.seed}
     agent_common = dict(common, mode=spec.mode)
-    env = {'use_sim_time': False, 'seed': spec.seed, 'world': spec.world_path,
-           'episodes': spec.episodes, 'mode': spec.mode, 'rtf': float(spec.rtf),
-           'battery': spec.battery_on, 'lockstep_timeout': lockstep_timeout(),
-           'start_subscribers': step_subscribers}
+    env = dict(spec.sim_settings)  # the sim settings file, as the env node's parameters
+    env.update({'use_sim_time': False, 'seed': spec.seed, 'world': spec.world_path,
+                'episodes': spec.episodes, 'mode': spec.mode, 'rtf': float(spec.rtf),
+                'battery': spec.battery_on, 'lockstep_timeout': lockstep_timeout(),
+                'start_subscribers': step_subscribers})
     if spec.mode == 'lockstep':
         env['sensor_rate'] = LOCKSTEP_SENSOR_RATE
     if spec.max_steps is not None:
@@ -160,7 +161,7 @@ class Runner:
         from aj_bringup.qos import DECISION_SUB
 
         self.spec, self.group, self.out = spec, group, out
-        self.metrics = RunMetrics()
+        self.metrics = RunMetrics(v_safe=spec.sim.v_safe)
         self.context = Context()
         rclpy.init(context=self.context, args=['--ros-args', '-r', f'__ns:={NAMESPACE}'])
         self.node = rclpy.create_node('aj_runner', context=self.context)

@@ -27,6 +27,9 @@ from aj_judge.judge import JudgeConfig
 
 LEVELS = ('tactician', 'strategist', 'root')
 MODES = ('lockstep', 'realtime')
+#: SimConfig fields a sim settings file may not set: the spec sets them (and the agents follow
+#: the battery), field -> the flag that does.
+SPEC_OWNED = {'battery': '--battery (or the preset)', 'max_steps': '--max-steps'}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,6 +95,9 @@ class RunSpec:
     rtf: float = 1.0
     #: Agent settings file (YAML, aj_agent.agent_config); None: the learners' defaults.
     agent_config: Optional[str] = None
+    #: Physics settings file (YAML mapping of SimConfig fields, aj_sim.config.load_overrides);
+    #: None: the env's defaults. Its battery and step cap are the spec's own (SPEC_OWNED).
+    sim_config: Optional[str] = None
 
     def validate(self) -> 'RunSpec':
         if self.preset not in PRESETS:
@@ -116,9 +122,11 @@ class RunSpec:
             raise ValueError(f'rtf: must be > 0, got {self.rtf!r}')
         if self.world is not None and not os.path.isfile(self.world):
             raise ValueError(f'world: no such file: {self.world}')
-        from aj_sim.world import load_world
-        load_world(self.world_path)  # a malformed world fails here, naming file, key, problem
         self.agent_settings  # a malformed agent settings file fails here, naming file and key
+        config = self.sim  # so does a malformed sim settings file
+        from aj_sim.world import load_world
+        # a malformed world fails here, naming file, key, problem
+        load_world(self.world_path, body_radius=config.body_radius)
         return self
 
     @property
@@ -146,6 +154,30 @@ class RunSpec:
         from aj_agent.agent_config import load
         return load(self.agent_config)
 
+    @functools.cached_property
+    def sim_settings(self) -> dict:
+        """The SimConfig fields the sim_config file sets ({} without one), read once per spec;
+        ValueError naming the file and the field for a bad one."""
+        if self.sim_config is None:
+            return {}
+        from aj_sim.config import load_overrides
+        values = load_overrides(self.sim_config)
+        for name, flag in SPEC_OWNED.items():
+            if name in values:
+                raise ValueError(f'{self.sim_config}: {name}: set by {flag}, not in a sim '
+                                 f'settings file')
+        return values
+
+    @property
+    def sim(self):
+        """The env's SimConfig of this run: the sim settings file over the defaults, with the
+        spec's battery and step cap."""
+        from aj_sim.config import SimConfig
+        overrides = dict(self.sim_settings, battery=self.battery_on)
+        if self.max_steps is not None:
+            overrides['max_steps'] = self.max_steps
+        return SimConfig(**overrides)
+
     @property
     def judge_config(self) -> JudgeConfig:
         return judge_row(self.judge_row)
@@ -166,4 +198,6 @@ class RunSpec:
             'battery': self.battery_on, 'world': os.path.basename(self.world_path),
             'max_steps': self.max_steps, 'mode': self.mode, 'rtf': self.rtf,
             'agent_config': self.agent_settings.raw if self.agent_config else None,
+            'sim_config': dict(self.sim_settings) if self.sim_config else None,
+            'v_safe': self.sim.v_safe,
         }

@@ -98,7 +98,7 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout
 
 
 def experiment_settings(exp_dir: str) -> str:
-    """The world and agent settings an experiment ran with, when not the defaults (from its
+    """The world, agent and physics settings an experiment ran with, when not the defaults (its
     experiment.json), as lines for the differences section."""
     try:
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
@@ -118,6 +118,11 @@ def experiment_settings(exp_dir: str) -> str:
                           for level, values in sections.items())
         lines.append(f'- **Agent settings of this experiment** (`--agent-config`, over the '
                      f'defaults above): {given}.')
+    physics = meta.get('sim_config') or {}
+    if physics:
+        given = ', '.join(f'{key} {value}' for key, value in sorted(physics.items()))
+        lines.append(f'- **Physics of this experiment** (`--sim-config`, over the defaults '
+                     f'above): {given}.')
     return ('\n' + '\n'.join(lines) + '\n') if lines else ''
 
 

@@ -51,6 +51,8 @@ class WorldStats:
     collisions_per_action: MeanCI
     fast_collisions_per_action: MeanCI
     capped_share: MeanCI
+    #: SimConfig fields set by a sim settings file (`--sim-config`); None: the defaults.
+    sim_config: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready mapping: the settings, and per figure mean, half_width, low, high, n and
@@ -64,7 +66,8 @@ class WorldStats:
                             'paper': PAPER.get(key)}
         return {'world': self.world, 'path': self.path, 'agent': 'random',
                 'trials': self.trials, 'episodes': self.episodes, 'seed': self.seed,
-                'max_steps': self.max_steps, 'v_safe': self.v_safe, 'figures': figures}
+                'max_steps': self.max_steps, 'v_safe': self.v_safe,
+                'sim_config': self.sim_config, 'figures': figures}
 
 
 #: The paper's figures for its own map (Section V.A: one trial of 150 episodes, each run to the
@@ -97,10 +100,12 @@ def _run_trial(spec) -> tuple:
 
 
 def world_stats(world: str, trials: int = 10, episodes: int = 150, seed: int = 1,
-                max_steps: int | None = None, workers: int | None = None) -> WorldStats:
+                max_steps: int | None = None, workers: int | None = None,
+                sim_config: str | None = None) -> WorldStats:
     """Run the random agent on `world` (a shipped world name or a YAML path) for `trials`
     trials of `episodes` episodes (trial k: seed seed + k - 1) and return its figures.
-    ValueError on a bad world or setting; `workers` None: one per core."""
+    `sim_config`: a sim settings file (RunSpec.sim_config). ValueError on a bad world or
+    setting; `workers` None: one per core."""
     from aj_bringup.batch import make_env
     from aj_bringup.experiment import run_unordered, trial_spec
     from aj_bringup.presets import RunSpec
@@ -111,14 +116,16 @@ def world_stats(world: str, trials: int = 10, episodes: int = 150, seed: int = 1
     if not os.path.isfile(path):
         raise ValueError(f'world: no such file or shipped world: {world}')
     base = RunSpec(preset='random', episodes=episodes, seed=seed, world=path,
-                   max_steps=max_steps).validate()
+                   max_steps=max_steps,
+                   sim_config=os.path.abspath(sim_config) if sim_config else None).validate()
     specs = [trial_spec(base, k) for k in range(1, trials + 1)]
     workers = max(1, min(workers or os.cpu_count() or 1, trials))
     by_seed = dict(run_unordered(_run_trial, specs, workers))
     columns = list(zip(*(by_seed[spec.seed] for spec in specs)))
     env = make_env(base)
     return WorldStats(env.world.name, path, trials, episodes, seed, env.config.max_steps,
-                      env.config.v_safe, *(mean_ci(column) for column in columns))
+                      env.config.v_safe, *(mean_ci(column) for column in columns),
+                      sim_config=base.meta()['sim_config'])
 
 
 def _scaled(ci: MeanCI, factor: float) -> MeanCI:
@@ -136,6 +143,9 @@ def format_stats(stats: WorldStats) -> str:
              f'random agent, {stats.trials} trials x {stats.episodes} episodes, seed '
              f'{stats.seed}, step cap {stats.max_steps}; fast: impact speed >= '
              f'{stats.v_safe:g} m/s',
+             *(['physics (--sim-config): ' + ', '.join(
+                 f'{key} {value}' for key, value in sorted(stats.sim_config.items()))]
+               if stats.sim_config else []),
              f'{"figure":40s}  {"ours (mean ± 95 % CI)":24s}  paper (its map, '
              f'{paper.RANDOM_TRIALS} trial x {paper.EPISODES} episodes)']
     for key, label in FIGURES:
@@ -151,7 +161,8 @@ def format_stats(stats: WorldStats) -> str:
 
 def run_world_stats(world: str, trials: int = 10, episodes: int = 150, seed: int = 1,
                     max_steps: int | None = None, workers: int | None = None,
-                    as_json: bool = False, out: str | None = None, stream=sys.stdout) -> int:
+                    as_json: bool = False, out: str | None = None, stream=sys.stdout,
+                    sim_config: str | None = None) -> int:
     """The command: print the table (or the JSON with `as_json`), write the JSON to `out` if
     given; return the exit status."""
     if out is not None:
@@ -159,7 +170,7 @@ def run_world_stats(world: str, trials: int = 10, episodes: int = 150, seed: int
         if not os.path.isdir(folder):
             raise ValueError(f'--out: no such directory: {folder}')
     stats = world_stats(world, trials=trials, episodes=episodes, seed=seed,
-                        max_steps=max_steps, workers=workers)
+                        max_steps=max_steps, workers=workers, sim_config=sim_config)
     text = json.dumps(stats.to_dict(), indent=2, sort_keys=True) + '\n'
     if out is not None:
         with open(out, 'w') as f:

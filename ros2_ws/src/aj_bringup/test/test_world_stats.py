@@ -158,3 +158,35 @@ def test_a_malformed_world_is_one_error_line_naming_the_file(tmp_path, text, nee
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
     assert str(bad) in lines[0] and needle in lines[0], out.stderr
+
+
+def test_a_sim_settings_file_changes_the_figures_and_is_recorded(tmp_path):
+    physics = tmp_path / 'drag.yaml'
+    physics.write_text('{drag: 0.198, restitution: 0.3}\n')
+    args = ('world', 'stats', 'building', '--trials', '2', '--episodes', '2', '--max-steps',
+            '400', '--workers', '1', '--json')
+    default, dragged = aj(*args), aj(*args, '--sim-config', str(physics))
+    assert default.returncode == 0 and dragged.returncode == 0, default.stderr + dragged.stderr
+    a, b = json.loads(default.stdout), json.loads(dragged.stdout)
+    assert a['sim_config'] is None and b['sim_config'] == {'drag': 0.198, 'restitution': 0.3}
+    assert a['figures'] != b['figures']
+    # drag keeps the random walker slow: fewer of its bounces are fast
+    assert b['figures']['fast_collisions_per_action']['mean'] < \
+        a['figures']['fast_collisions_per_action']['mean']
+    table = aj(*args[:-1], '--sim-config', str(physics))
+    assert 'physics (--sim-config): drag 0.198, restitution 0.3' in table.stdout
+
+
+@pytest.mark.parametrize('text,needle', [
+    ('dragg: 0.1\n', 'dragg: unknown SimConfig field'),
+    ('restitution: -1\n', 'SimConfig.restitution: must be in [0, 1], got -1.0'),
+    ('max_steps: 10\n', 'max_steps: set by --max-steps'),
+])
+def test_a_bad_sim_settings_file_is_one_error_line(tmp_path, text, needle):
+    bad = tmp_path / 'physics.yaml'
+    bad.write_text(text)
+    out = aj('world', 'stats', 'open_room', '--sim-config', str(bad))
+    assert out.returncode == 2 and out.stdout == ''
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
+    assert str(bad) in lines[0] and needle in lines[0], out.stderr

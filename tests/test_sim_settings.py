@@ -1,0 +1,115 @@
+"""Sim settings files (--sim-config): the same physics in-process and in the node graph.
+
+A lockstep graph run with non-default drag and restitution writes the same files as its
+in-process twin (the env node reads the file's keys through params.yaml), and differs from a
+run with the defaults (the keys really reach the integrator). run.json records the file's keys.
+Bad files are one `error:` line, status 2.
+"""
+
+import filecmp
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from aj_bringup import graph
+from aj_bringup.batch import make_env, run_batch
+from aj_bringup.presets import RunSpec
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PHYSICS = 'drag: 0.198\nrestitution: 0.3\ncontact_speed: 0.1\n'
+
+
+def aj(*args, timeout=600):
+    return subprocess.run([sys.executable, '-m', 'aj_bringup.cli', *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture
+def physics(tmp_path):
+    path = tmp_path / 'physics.yaml'
+    path.write_text(PHYSICS)
+    return str(path)
+
+
+def test_params_file_and_run_json_carry_the_keys(physics):
+    spec = RunSpec(preset='shrl', sim_config=physics, max_steps=300)
+    env = graph.graph_params(spec, None, 4)[f'{graph.NAMESPACE}/env']['ros__parameters']
+    assert (env['drag'], env['restitution'], env['contact_speed']) == (0.198, 0.3, 0.1)
+    assert env['max_steps'] == 300 and env['battery'] is False
+    default = graph.graph_params(RunSpec(preset='shrl'), None, 4)
+    assert 'drag' not in default[f'{graph.NAMESPACE}/env']['ros__parameters']
+    assert spec.meta()['sim_config'] == {'drag': 0.198, 'restitution': 0.3,
+                                         'contact_speed': 0.1}
+    assert RunSpec(preset='shrl').meta()['sim_config'] is None
+    config = make_env(spec).config  # the in-process env reads the same keys
+    assert (config.drag, config.restitution, config.contact_speed, config.max_steps) == \
+        (0.198, 0.3, 0.1, 300)
+
+
+def test_in_process_runs_follow_the_keys(physics):
+    kw = dict(episodes=2, seed=3, max_steps=300)
+    default = run_batch(RunSpec(preset='random', **kw))
+    dragged = run_batch(RunSpec(preset='random', sim_config=physics, **kw))
+    rows = [[(r.steps, r.collisions, r.fast_collisions) for r in m.finished()]
+            for m in (default, dragged)]
+    assert rows[0] != rows[1]
+
+
+@pytest.mark.graph
+def test_lockstep_graph_with_a_sim_settings_file_equals_in_process(tmp_path, ros_domain,
+                                                                  physics):
+    common = ['--episodes', '2', '--seed', '4', '--max-steps', '300', '--sim-config', physics]
+    run = aj('run', 'shrl', *common, '--out', str(tmp_path / 'graph'), '--no-record')
+    assert run.returncode == 0, run.stdout + run.stderr
+    batch = aj('experiment', 'shrl', *common, '--trials', '1', '--workers', '1',
+               '--out', str(tmp_path / 'batch'))
+    assert batch.returncode == 0, batch.stdout + batch.stderr
+    for name in ('episodes.csv', 'collisions.csv', 'judge.csv'):
+        a, b = tmp_path / 'graph' / name, tmp_path / 'batch' / 'trial_1' / name
+        assert filecmp.cmp(a, b, shallow=False), f'{name} differs'
+    default = aj('experiment', 'shrl', *common[:-2], '--trials', '1', '--workers', '1',
+                 '--out', str(tmp_path / 'default'))
+    assert default.returncode == 0, default.stdout + default.stderr
+    assert (tmp_path / 'default' / 'trial_1' / 'collisions.csv').read_text() != \
+        (tmp_path / 'graph' / 'collisions.csv').read_text()
+    for meta in (tmp_path / 'graph' / 'run.json', tmp_path / 'batch' / 'trial_1' / 'run.json'):
+        assert json.loads(meta.read_text())['sim_config'] == \
+            {'drag': 0.198, 'restitution': 0.3, 'contact_speed': 0.1}
+    params = (tmp_path / 'graph' / 'params.yaml').read_text()
+    assert 'drag: 0.198' in params and 'restitution: 0.3' in params
+
+
+@pytest.mark.parametrize('command', ['run', 'experiment'])
+@pytest.mark.parametrize('text,needle', [
+    ('restitution: 1.5\n', 'SimConfig.restitution: must be in [0, 1], got 1.5'),
+    ('drag: fast\n', "SimConfig.drag: expected a number, got 'fast'"),
+    ('drag: -0.1\n', 'SimConfig.drag: must be in [0, 100]'),
+    ('contact_speed: -1\n', 'SimConfig.contact_speed: must be in [0, 100]'),
+    ('restitutionn: 0.3\n', 'restitutionn: unknown SimConfig field'),
+    ('battery: true\n', 'battery: set by --battery'),
+    ('drag: [0.1\n', 'invalid YAML'),
+])
+def test_bad_sim_settings_file_is_one_error_line(tmp_path, command, text, needle):
+    bad = tmp_path / 'physics.yaml'
+    bad.write_text(text)
+    out = aj(command, 'shrl', '--sim-config', str(bad), '--episodes', '1')
+    assert out.returncode == 2, out.stdout + out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
+    assert str(bad) in lines[0] and needle in lines[0], lines[0]
+    missing = aj(command, 'shrl', '--sim-config', str(tmp_path / 'none.yaml'))
+    assert missing.returncode == 2 and 'no such file' in missing.stderr
+
+
+def test_experiment_report_lists_the_physics_it_ran_with(tmp_path, physics):
+    from aj_bringup.experiment import run_experiment
+    out = tmp_path / 'exp'
+    assert run_experiment('random', episodes=2, trials=1, seed=3, workers=1, max_steps=200,
+                          sim_config=physics, out=str(out), quiet=True) == 0
+    report = (out / 'REPORT.md').read_text()
+    assert 'Physics of this experiment** (`--sim-config`, over the defaults above): ' \
+        'contact_speed 0.1, drag 0.198, restitution 0.3.' in report
+    assert json.loads((out / 'experiment.json').read_text())['sim_config']['drag'] == 0.198
