@@ -176,6 +176,12 @@ class Judge:
             self._previous = None
         self._enabled = flag
 
+    def reseed(self, rng: np.random.Generator) -> None:
+        """Draw from ``rng`` from now on (a Gymnasium ``reset(seed=...)``); the table stays."""
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f'rng must be a numpy.random.Generator, got {type(rng).__name__}')
+        self._rng = rng
+
     @property
     def interjections(self) -> int:
         """Overrules in the current episode."""

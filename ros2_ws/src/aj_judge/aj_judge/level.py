@@ -76,6 +76,22 @@ LEVEL_DEFAULTS = {
 }
 
 
+def brake_backup(velocity, option) -> Optional[int]:
+    """The 'brake' backup action (module docstring): against the larger component of
+    ``velocity`` (vx, vy) [m/s] when the speed is at least BRAKE_SPEED, else against the
+    active ``option`` when it is a direction; None (no backup) otherwise and under RECHARGE."""
+    if option == RECHARGE:
+        return None
+    vx, vy = velocity
+    if max(abs(vx), abs(vy)) >= BRAKE_SPEED:
+        if abs(vx) >= abs(vy):
+            return LEFT if vx > 0 else RIGHT
+        return DOWN if vy > 0 else UP
+    if option in DIRECTIONS:
+        return opposite(option)
+    return None
+
+
 def _is_int(value) -> bool:
     # type() is int first: the ABC check costs about ten times more, on every proposal
     return type(value) is int or (isinstance(value, numbers.Integral)
@@ -210,12 +226,8 @@ class LevelJudge:
         """The backup action a_j for a proposal, or None when none is defined (pass through)."""
         if self._backup == 'constant':
             return self._backup_action
-        if self._backup == 'brake' and proposal.option != RECHARGE:
-            vx, vy = self._velocity
-            if max(abs(vx), abs(vy)) >= BRAKE_SPEED:
-                if abs(vx) >= abs(vy):
-                    return LEFT if vx > 0 else RIGHT
-                return DOWN if vy > 0 else UP
+        if self._backup == 'brake':
+            return brake_backup(self._velocity, proposal.option)
         if proposal.option in DIRECTIONS:
             return opposite(proposal.option)
         return None
