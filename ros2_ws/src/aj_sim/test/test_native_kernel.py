@@ -2,8 +2,9 @@
 
 Every double of the state after every command interval, every impact speed and every range is
 compared between the C kernel and the Python integrator over thousands of intervals, in every
-shipped world and in configurations that exercise drag (with and without the speed clamp
-binding), resting contact, restitution 0, 0.3 and 1, contact speeds 0 to 0.8 m/s and the clamp. The kernel must be available here: a machine without it would run the
+shipped world and in configurations that exercise drag (terminal speeds below and just above
+v_max), resting contact, restitution 0, 0.3 and 1, contact speeds from 0.05 to 0.8 m/s and the
+speed clamp. The kernel must be available here: a machine without it would run the
 experiments several times slower, so its absence is a failure, not a skip.
 """
 
