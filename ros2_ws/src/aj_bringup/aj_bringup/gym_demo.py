@@ -121,8 +121,9 @@ def cliff_table(trials: int = 10, episodes: int = 200, seed: int = 1,
             for judged in (False, True)}
     lines = [
         f'{CLIFF_ID}, SARSA (alpha {CLIFF_ALPHA:g}, gamma {CLIFF_GAMMA:g}, epsilon '
-        f'{CLIFF_EPSILON:g}), {episodes} episodes of at most {CLIFF_MAX_STEPS} steps per trial, '
-        f'{trials} trials (seeds {seeds[0]}-{seeds[-1]}); mean ± 95 % CI over the trials',
+        f'{CLIFF_EPSILON:g}); {trials} trials (seeds {seeds[0]}-{seeds[-1]}) of {episodes} '
+        f'episodes',
+        f'of at most {CLIFF_MAX_STEPS} steps; mean ± 95 % CI over the trials',
         f'judge: Table 3 row {row}, state = the cell, backup = up, '
         f'unsafe = a fall (reward {CLIFF_FALL_REWARD})',
         '',

@@ -62,11 +62,12 @@ def test_cliff_trials_are_seeded_and_the_judge_acts():
 def test_the_cliff_table_and_the_command(capsys):
     table = gym_demo.cliff_table(trials=3, episodes=20, seed=1)
     lines = table.splitlines()
-    assert '3 trials (seeds 1-3)' in lines[0]
-    assert lines[3] == '| per trial | judge off | judge on |'
-    assert [line.split(' | ')[0] for line in lines[5:]] == [
+    assert '3 trials (seeds 1-3) of 20 episodes' in lines[0]
+    assert all(len(line) <= 99 for line in lines)
+    top = lines.index('| per trial | judge off | judge on |')
+    assert [line.split(' | ')[0] for line in lines[top + 2:]] == [
         '| ' + label for _, label in gym_demo.CLIFF_FIGURES]
-    assert '±' in lines[5]
+    assert '±' in lines[top + 2]
     assert gym_demo.main(['--trials', '3', '--episodes', '20']) == 0
     assert capsys.readouterr().out.strip() == table
     for bad in (['--trials', '0'], ['--judge-row', '9'], ['--seed', '-1']):
