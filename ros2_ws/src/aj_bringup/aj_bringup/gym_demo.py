@@ -157,10 +157,9 @@ def shrl_via_gym(spec: RunSpec) -> RunMetrics:
         raise ValueError(f'shrl_via_gym: the hierarchy with a judge at the tactician level '
                          f'only (preset shrl), got preset {spec.preset!r} with judges '
                          f'{list(spec.judged_levels)}')
-    # The fields of a sim settings file, where the spec has one (RunSpec.sim_settings).
-    sim = dict(getattr(spec, 'sim_settings', None) or {})
     env = gymnasium.make(ENV_ID, world=spec.world_path, battery=spec.battery_on,
-                         max_steps=spec.max_steps, sim=sim, max_episode_steps=spec.max_steps)
+                         max_steps=spec.max_steps, sim=dict(spec.sim_settings),
+                         max_episode_steps=spec.max_steps)
     agent = HierarchicalAgent(spec.agent_settings.hierarchy, seed=spec.seed, judges={},
                               battery=spec.battery_on)
     tactician = agent.tactician

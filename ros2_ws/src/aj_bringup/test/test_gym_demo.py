@@ -44,6 +44,18 @@ def test_shrl_through_gym_is_sensitive_to_the_judges_seed():
     assert ours == [dataclasses.astuple(r) for r in run_batch(spec).finished()]
 
 
+def test_shrl_through_gym_takes_the_specs_sim_settings(tmp_path):
+    """A sim settings file (--sim-config) reaches the Gymnasium env as it reaches make_env."""
+    settings = tmp_path / 'sim.yaml'
+    settings.write_text('drag: 0.198\nrestitution: 0.3\n')
+    spec = RunSpec(preset='shrl', episodes=2, seed=3, world=str(world_path('hall')),
+                   max_steps=300, sim_config=str(settings))
+    ours = [dataclasses.astuple(r) for r in gym_demo.shrl_via_gym(spec).finished()]
+    assert ours == [dataclasses.astuple(r) for r in run_batch(spec).finished()]
+    plain = dataclasses.replace(spec, sim_config=None)
+    assert ours != [dataclasses.astuple(r) for r in run_batch(plain).finished()]
+
+
 @pytest.mark.parametrize('preset', ['hrl', 'flat', 'shrl-battery'])
 def test_shrl_via_gym_refuses_other_presets(preset):
     with pytest.raises(ValueError, match='tactician level only'):
