@@ -209,6 +209,9 @@ class TacticianConfig:
     stationary_speed: float = 0.3
     #: Subgoal test on the velocity toward the wall only (false: on the speed) [-].
     stationary_along: bool = True
+    #: Whether an interval with a bounce can end a strategy at its subgoal (false: a rebound
+    #: off the wall is not "stationary near a wall", the strategy goes on) [-].
+    bounce_subgoal: bool = True
     #: State frame of the strategy tables: 'world' (4 ranges, vx, vy) or 'strategy' (ranges
     #: ahead / right / left, velocity along / across the strategy) [-].
     frame: str = 'strategy'
@@ -234,6 +237,7 @@ class TacticianConfig:
         _check_thresholds('velocity_magnitudes', self.velocity_magnitudes)
         _check_number('stationary_speed', self.stationary_speed, 0.0, low_open=True)
         _check_bool('stationary_along', self.stationary_along)
+        _check_bool('bounce_subgoal', self.bounce_subgoal)
         if self.frame not in FRAMES:
             raise ValueError(f"frame: must be one of {', '.join(FRAMES)}, got {self.frame!r}")
         _check_number('step_cap', self.step_cap, 1, integer=True)
@@ -618,7 +622,8 @@ class Tactician:
                 reason = REASON_SUBGOAL
             elif self.duration >= cfg.recharge_cap:
                 reason = REASON_STEP_CAP
-        elif self.subgoal_reached(strategy, obs):
+        elif self.subgoal_reached(strategy, obs) and (cfg.bounce_subgoal
+                                                      or not int(step.collisions)):
             reason = REASON_SUBGOAL
         elif self.duration >= cfg.step_cap:
             reason = REASON_STEP_CAP

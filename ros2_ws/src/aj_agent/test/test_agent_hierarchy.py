@@ -55,6 +55,24 @@ def test_strategy_subgoal_needs_critical_range_in_its_direction_and_low_speed():
     assert t.strategy == NO_OPTION
 
 
+def test_a_bounce_ends_no_strategy_at_its_subgoal_unless_bounce_subgoal():
+    """A rebound off the wall ahead (Critical, slow toward it) is not "stationary near a wall"
+    with bounce_subgoal false: the strategy goes on, and ends at the next quiet interval."""
+    rebound = Obs((0.4, 5, 5, 5), (0.0, -0.2))  # Critical above, moving away slowly
+    bounced = Step(1, reward=-10, collision=True, collisions=1)
+    t = tactician()
+    started(t, UP)
+    assert t.observe(1, 0, rebound, bounced).reason == REASON_SUBGOAL  # the old rule
+    t = tactician(bounce_subgoal=False)
+    started(t, UP)
+    assert t.observe(1, 0, rebound, bounced) is None
+    t.propose(rebound, 1, 0)
+    end = t.observe(2, 0, rebound, Step(2, reward=-1))
+    assert end.reason == REASON_SUBGOAL and end.duration == 2
+    with pytest.raises(ValueError, match='bounce_subgoal'):
+        TacticianConfig(bounce_subgoal=1).validate()
+
+
 def test_three_step_option_reports_discounted_reward_and_strategist_smdp_update():
     t = tactician()
     strategist = Strategist(StrategistConfig(sarsa=SarsaConfig(alpha=0.5, gamma=0.9)),
