@@ -9,7 +9,7 @@ episodes, step for step.
 
 import time
 
-from aj_bringup.metrics import RunMetrics
+from aj_bringup.metrics import RunMetrics, stamp_ns
 from aj_bringup.presets import RunSpec
 
 
@@ -22,9 +22,10 @@ def make_env(spec: RunSpec):
 
 
 def make_judges(spec: RunSpec) -> dict:
-    """One LevelJudge per judged level, each with generator 'judge/<level>' of the seed."""
+    """One LevelJudge per judged level (its RunSpec.judge_config_of), each with generator
+    'judge/<level>' of the seed."""
     from aj_judge.level import LevelJudge
-    return {level: LevelJudge.for_level(level, spec.judge_config, spec.seed)
+    return {level: LevelJudge.for_level(level, spec.judge_config_of(level), spec.seed)
             for level in spec.judged_levels}
 
 
@@ -50,11 +51,14 @@ def run_batch(spec: RunSpec, progress=None) -> RunMetrics:
         obs, info = env.reset(seed=spec.seed if episode == 0 else None)
         step = info['step']
         while True:
+            metrics.on_pose(stamp_ns(step), *env.position)  # the graph's odom, before step
             metrics.on_step(step)
             if step.done:
                 controller.end_episode(step.tick, step.episode, obs, step)
+                _strategy_end(metrics, controller)
                 break
             command, verdicts = controller.act(step.tick, step.episode, obs, step)
+            _strategy_end(metrics, controller)
             for verdict in verdicts:
                 metrics.on_verdict(verdict.level, verdict)
             obs, _, _, _, info = env.step(command)
@@ -62,6 +66,13 @@ def run_batch(spec: RunSpec, progress=None) -> RunMetrics:
         if progress is not None:
             progress(metrics.episodes[step.episode])
     return metrics
+
+
+def _strategy_end(metrics: RunMetrics, controller) -> None:
+    """The hierarchy's termination of this tick (its `tactician/status`), if any."""
+    termination = getattr(controller, 'last_termination', None)
+    if termination is not None:
+        metrics.on_status(termination)
 
 
 def timed_batch(spec: RunSpec):

@@ -98,6 +98,12 @@ class RunSpec:
     #: Physics settings file (YAML mapping of SimConfig fields, aj_sim.config.load_overrides);
     #: None: the env's defaults. Its battery and step cap are the spec's own (SPEC_OWNED).
     sim_config: Optional[str] = None
+    #: JudgeConfig fields over the judge_row's, per level: sorted (level, field, value) triples
+    #: (`aj sweep` axes; in-process runs only). () keeps the row.
+    judge_params: tuple = ()
+    #: Agent settings over the agent_config file's: sorted (section, key, value) triples
+    #: (`aj sweep` axes). () keeps the file's.
+    agent_params: tuple = ()
 
     def validate(self) -> 'RunSpec':
         if self.preset not in PRESETS:
@@ -113,6 +119,12 @@ class RunSpec:
             if self.agent != 'hrl' and self.judges:
                 raise ValueError(f'judge: the {self.preset} actor has no hierarchy levels to judge')
         judge_row(self.judge_row)  # raises ValueError for rows outside 1..8
+        for level, name, _ in self.judge_params:
+            if level not in self.judged_levels:
+                raise ValueError(f'judge.{level}.{name}: the run has no judge at the {level} '
+                                 f'level (judged: {", ".join(self.judged_levels) or "none"})')
+        for level in self.judged_levels:
+            self.judge_config_of(level)
         if self.max_steps is not None and (not isinstance(self.max_steps, int)
                                            or self.max_steps < 1):
             raise ValueError(f'max_steps: must be a positive integer, got {self.max_steps!r}')
@@ -151,8 +163,14 @@ class RunSpec:
     def agent_settings(self):
         """The learners' settings (aj_agent.agent_config.AgentSettings) of this run, read from
         the file once per spec."""
-        from aj_agent.agent_config import load
-        return load(self.agent_config)
+        from aj_agent.agent_config import from_dict, load
+        settings = load(self.agent_config)
+        if not self.agent_params:
+            return settings
+        raw = {section: dict(values) for section, values in settings.raw.items() if values}
+        for section, key, value in self.agent_params:
+            raw.setdefault(section, {})[key] = value
+        return from_dict(raw, self.agent_config or 'agent settings')
 
     @functools.cached_property
     def sim_settings(self) -> dict:
@@ -182,6 +200,21 @@ class RunSpec:
     def judge_config(self) -> JudgeConfig:
         return judge_row(self.judge_row)
 
+    def judge_config_of(self, level: str) -> JudgeConfig:
+        """The judge of `level`: the judge_row's with this level's judge_params; ValueError
+        naming `judge.<level>.<field>` for a value out of its range."""
+        fields = {name: value for lvl, name, value in self.judge_params if lvl == level}
+        if not fields:
+            return self.judge_config
+        known = {f.name for f in dataclasses.fields(JudgeConfig)}
+        for name in fields:
+            if name not in known:
+                raise ValueError(f'judge.{level}.{name}: unknown; one of {", ".join(known)}')
+        try:
+            return dataclasses.replace(self.judge_config, **fields).validate()
+        except ValueError as exc:
+            raise ValueError(f'judge.{level}.{exc}') from None
+
     def with_judge_switches(self, switches: dict) -> 'RunSpec':
         """Apply `--judge LEVEL=on|off` switches to the preset's judged levels."""
         levels = set(self.judged_levels)
@@ -197,7 +230,12 @@ class RunSpec:
             'judge_row': self.judge_row, 'judge': dataclasses.asdict(self.judge_config),
             'battery': self.battery_on, 'world': os.path.basename(self.world_path),
             'max_steps': self.max_steps, 'mode': self.mode, 'rtf': self.rtf,
-            'agent_config': self.agent_settings.raw if self.agent_config else None,
+            'agent_config': (self.agent_settings.raw if self.agent_config or self.agent_params
+                             else None),
             'sim_config': dict(self.sim_settings) if self.sim_config else None,
             'v_safe': self.sim.v_safe,
+            **({'judges': {level: dataclasses.asdict(self.judge_config_of(level))
+                           for level in self.judged_levels}} if self.judge_params else {}),
+            **({'agent_params': [list(p) for p in self.agent_params]}
+               if self.agent_params else {}),
         }
