@@ -21,12 +21,14 @@ the folder it came from (`same_run_as`), so every study still lists all of its t
 """
 
 import dataclasses
+import glob
 import json
 import multiprocessing
 import os
 import shutil
 import sys
 import time
+import uuid
 
 from aj_bringup.presets import PRESETS, RunSpec
 
@@ -144,51 +146,72 @@ def copy_trial(source: Task, task: Task) -> None:
     deterministic: running it again would write the same files). run.json is the source's
     with this task's study, setting and trial, and `same_run_as` (the source folder, relative
     to this one's). Written like a run: a temporary folder renamed when complete."""
-    tmp = task.folder + '.partial'
-    shutil.rmtree(tmp, ignore_errors=True)
-    os.makedirs(tmp)
-    for name in sorted(os.listdir(source.folder)):
-        if name != 'run.json':
-            shutil.copy2(os.path.join(source.folder, name), os.path.join(tmp, name))
     with open(os.path.join(source.folder, 'run.json')) as f:
         meta = json.load(f)
     meta.update(study=task.study, setting=task.setting, trial=task.trial,
                 same_run_as=os.path.relpath(source.folder, task.folder))
-    with open(os.path.join(tmp, 'run.json'), 'w') as f:
-        json.dump(meta, f, indent=2, sort_keys=True)
-        f.write('\n')
-    shutil.rmtree(task.folder, ignore_errors=True)
-    os.replace(tmp, task.folder)
+
+    def write(tmp):
+        os.makedirs(tmp)
+        for name in sorted(os.listdir(source.folder)):
+            if name != 'run.json':
+                shutil.copy2(os.path.join(source.folder, name), os.path.join(tmp, name))
+        with open(os.path.join(tmp, 'run.json'), 'w') as f:
+            json.dump(meta, f, indent=2, sort_keys=True)
+            f.write('\n')
+    write_whole(task.folder, write)
+
+
+def write_whole(folder: str, write) -> None:
+    """Write a folder whole or not at all: `write(tmp)` fills a temporary sibling folder of its
+    own, renamed into place when complete. A trial is deterministic, so when two writers race
+    (a trial resubmitted after a lost client), the first rename wins and the second is dropped;
+    leftovers of killed writers (`<folder>.*partial`) go when the folder is in place."""
+    tmp = f'{folder}.{uuid.uuid4().hex[:12]}.partial'
+    write(tmp)
+    shutil.rmtree(folder, ignore_errors=True)
+    try:
+        os.replace(tmp, folder)
+    except OSError:
+        if not os.path.isfile(os.path.join(folder, 'run.json')):
+            raise
+        shutil.rmtree(tmp, ignore_errors=True)
+    for stale in glob.glob(glob.escape(folder) + '.*partial'):
+        shutil.rmtree(stale, ignore_errors=True)
 
 
 def run_task(task: Task) -> tuple:
     """Run one trial into its folder; return (task, primitive steps, wall seconds)."""
     from aj_bringup.batch import timed_batch
     metrics, steps, seconds = timed_batch(task.spec)
-    tmp = task.folder + '.partial'
-    shutil.rmtree(tmp, ignore_errors=True)
     meta = dict(task.spec.meta(), study=task.study, setting=task.setting, trial=task.trial,
                 runner='in-process', steps=steps, wall_seconds=round(seconds, 3))
-    metrics.write(tmp, meta=meta)
-    shutil.rmtree(task.folder, ignore_errors=True)
-    os.replace(tmp, task.folder)
+    write_whole(task.folder, lambda tmp: metrics.write(tmp, meta=meta))
     return task, steps, seconds
 
 
 class Progress:
-    """A one-line progress bar on stderr: trials done, steps/s, time left."""
+    """A one-line progress bar on stderr: trials done (and failed, if any), steps/s, time
+    left."""
 
     def __init__(self, total: int, done: int, workers: int, stream=sys.stderr):
         self.total, self.done, self.workers, self.stream = total, done, workers, stream
         self.start = time.monotonic()
         self.finished_now = 0
         self.steps = 0
+        self.failed = 0
 
     def update(self, steps: int) -> None:
         """A trial ran (`steps` primitive steps)."""
         self.done += 1
         self.finished_now += 1
         self.steps += steps
+        self._draw()
+
+    def fail(self) -> None:
+        """A trial raised (it counts as finished, not as done)."""
+        self.failed += 1
+        self.finished_now += 1
         self._draw()
 
     def copied(self) -> None:
@@ -198,13 +221,14 @@ class Progress:
 
     def _draw(self) -> None:
         elapsed = time.monotonic() - self.start
-        left = (self.total - self.done) * elapsed / max(self.finished_now, 1)
+        left = (self.total - self.done - self.failed) * elapsed / max(self.finished_now, 1)
         width = 30
         filled = int(width * self.done / max(self.total, 1))
         bar = '#' * filled + '.' * (width - filled)
         rate = self.steps / elapsed if elapsed > 0 else 0.0
-        self.stream.write(f'\r[{bar}] {self.done}/{self.total} trials  {rate:,.0f} steps/s  '
-                          f'elapsed {_clock(elapsed)}  left ~{_clock(left)} ')
+        failed = f'{self.failed} failed  ' if self.failed else ''
+        self.stream.write(f'\r[{bar}] {self.done}/{self.total} trials  {failed}'
+                          f'{rate:,.0f} steps/s  elapsed {_clock(elapsed)}  left ~{_clock(left)} ')
         self.stream.flush()
 
     def close(self) -> None:
@@ -227,8 +251,9 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
                    world: str | None = None, max_steps: int | None = None,
                    agent_config: str | None = None, out: str | None = None,
                    report: bool = True, quiet: bool = False,
-                   sim_config: str | None = None) -> int:
-    """Run (or resume) an experiment and write its report; return the exit status."""
+                   sim_config: str | None = None, cluster: str | None = None) -> int:
+    """Run (or resume) an experiment and write its report; return the exit status. `cluster`:
+    where the trials run (aj_bringup.backends; None: `workers` local processes)."""
     if target not in STUDIES and target not in PRESETS:
         raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
                          f'{", ".join(STUDIES)}; presets: {", ".join(PRESETS)}')
@@ -241,7 +266,7 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
     else:
         base.validate()
     out = out or default_out(target)
-    tasks = plan(target, base, trials, out)
+    tasks = plan(target, base, trials, os.path.abspath(out) if cluster else out)
     for task in tasks:
         if is_done(task):
             check_resumable(task)
@@ -256,7 +281,9 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
         if task is not source[task.spec]:
             copies.setdefault(task.spec, []).append(task)
     run = [task for task in todo if task is source[task.spec]]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(run) or 1))
+    from aj_bringup.backends import make_backend
+    backend = make_backend(cluster, max(1, min(workers or os.cpu_count() or 1, len(run) or 1)))
+    workers = backend.workers
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, 'experiment.json'), 'w') as f:
         json.dump({'target': target, 'episodes': episodes, 'trials': trials, 'seed': seed,
@@ -286,13 +313,15 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
     # better: the last trials to start are the short ones.
     run.sort(key=lambda t: -cost(t))
     try:
-        for task, steps, _ in run_unordered(run_task, run, workers):
+        for task, steps, _ in backend.map_unordered(run_task, run):
             finished(task, steps)
     except KeyboardInterrupt:
         progress.close()
         print(f'interrupted: {progress.done}/{len(tasks)} trials kept in {out}; run the same '
               f'command again to resume', file=sys.stderr)
         return 130
+    finally:
+        backend.close()
     progress.close()
     if report:
         from aj_bringup.reporting import report_experiment
