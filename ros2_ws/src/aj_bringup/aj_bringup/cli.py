@@ -5,7 +5,8 @@
            [--agent-config FILE] [--sim-config FILE] [--out DIR]
     aj experiment STUDY|PRESET [--episodes N] [--trials T] [--seed S] [--workers W]
            [--judge-preset ROW] [--battery] [--agent-config FILE] [--sim-config FILE]
-           [--out DIR]
+           [--out DIR] [--cluster local:N|tcp://HOST:PORT]
+    aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
     aj bag reindex BAG
@@ -98,6 +99,18 @@ def _world(text):
                                      f'{", ".join(shipped)})')
 
 
+def _cluster(text):
+    from aj_bringup.backends import check_cluster
+    try:
+        return check_cluster(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix('--cluster: ')) from None
+
+
+CLUSTER_HELP = ('where trials run: local:N (a Dask LocalCluster of N workers on 127.0.0.1) or '
+                'tcp://HOST:PORT (a running Dask scheduler); default: local worker processes')
+
+
 def _existing_path(text):
     if not os.path.exists(text):
         raise argparse.ArgumentTypeError(f'no such file or directory: {text}')
@@ -151,6 +164,13 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
                      help=SIM_CONFIG_HELP)
     exp.add_argument('--out', default=None)
+    exp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
+
+    swp = sub.add_parser('sweep', help='run the trials of a sweep spec file, tabulate, plot')
+    swp.add_argument('spec', type=_existing_file, metavar='SPEC.yaml')
+    swp.add_argument('--out', default=None, help='sweep folder (default: runs/<time>_sweep_NAME)')
+    swp.add_argument('--workers', type=_positive_int, default=None)
+    swp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
 
     rep = sub.add_parser('report', help='tables and figures of a bag, a run or an experiment')
     rep.add_argument('path', type=_existing_path, metavar='PATH')
@@ -206,7 +226,12 @@ def _cmd_experiment(args) -> int:
                           seed=args.seed, workers=args.workers, judge_row=args.judge_preset,
                           battery=args.battery, world=args.world, max_steps=args.max_steps,
                           agent_config=args.agent_config, sim_config=args.sim_config,
-                          out=args.out)
+                          out=args.out, cluster=args.cluster)
+
+
+def _cmd_sweep(args) -> int:
+    from aj_bringup.sweep import run_sweep
+    return run_sweep(args.spec, out=args.out, workers=args.workers, cluster=args.cluster)
 
 
 def _cmd_report(args) -> int:
@@ -237,7 +262,8 @@ def _cmd_world(args) -> int:
                            as_json=args.json, out=args.out, sim_config=args.sim_config)
 
 
-COMMANDS = {'run': _cmd_run, 'experiment': _cmd_experiment, 'report': _cmd_report,
+COMMANDS = {'run': _cmd_run, 'experiment': _cmd_experiment, 'sweep': _cmd_sweep,
+            'report': _cmd_report,
             'replay': _cmd_replay, 'bag': _cmd_bag, 'bench': _cmd_bench, 'world': _cmd_world}
 
 

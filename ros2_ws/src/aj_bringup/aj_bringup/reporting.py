@@ -30,23 +30,52 @@ def bag_metrics(bag: str) -> RunMetrics:
 
     The bag holds them in the order they arrived at the recorder, which DDS does not promise
     to be the order they were sent in; they are counted in protocol order instead: by episode
-    and tick, the verdicts of tick k after step event k.
+    and tick, the verdicts and the tactician's status of tick k after step event k. Poses
+    (`odom`) pair with the step events by stamp; the `world` markers give the map.
     """
     from aj_bringup.bag import read_bag
     events = []
+    metrics = RunMetrics()
     for topic, msgtype, _, msg in read_bag(bag):
         if msgtype == 'aj_msgs/msg/StepEvent' and topic.endswith('/step'):
             events.append(((int(msg.episode), int(msg.tick), 0), msg))
         elif msgtype == 'aj_msgs/msg/JudgeVerdict':
             events.append(((int(msg.episode), int(msg.tick), 1 + int(msg.level)), msg))
+        elif msgtype == 'aj_msgs/msg/OptionChoice' and topic.endswith('tactician/status'):
+            events.append(((int(msg.episode), int(msg.tick), 4), msg))
+        elif msgtype == 'nav_msgs/msg/Odometry' and topic.endswith('/odom'):
+            # poses in the order recorded (one writer: the order sent), paired by stamp
+            stamp = msg.header.stamp
+            metrics.on_pose(stamp.sec * 10**9 + stamp.nanosec, msg.pose.pose.position.x,
+                            msg.pose.pose.position.y)
+        elif msgtype == 'visualization_msgs/msg/MarkerArray' and topic.endswith('/world'):
+            metrics.world_map = world_map(msg)
     events.sort(key=lambda item: item[0])
-    metrics = RunMetrics()
     for (_, _, kind), msg in events:
         if kind == 0:
             metrics.on_step(msg)
+        elif kind == 4:
+            metrics.on_status(msg)
         else:
             metrics.on_verdict(kind - 1, msg)
     return metrics
+
+
+def world_map(markers) -> dict:
+    """The map of the env's `world` markers (aj_sim.convert.world_markers) as run.json's
+    'world_map': size, walls, goal, start [m] (what the track figure draws)."""
+    boxes = {}
+    for m in markers.markers:
+        p, s = m.pose.position, m.scale
+        box = [p.x - s.x / 2, p.y - s.y / 2, p.x + s.x / 2, p.y + s.y / 2]
+        boxes.setdefault(m.ns, []).append((m.id, [round(v, 6) for v in box]))
+    get = {ns: [box for _, box in sorted(items)] for ns, items in boxes.items()}
+    border = get.get('border', [])
+    size = [border[1][0], border[3][1]] if len(border) == 4 else None
+    start = get.get('start', [None])[0]
+    return {'size': size, 'walls': get.get('walls', []), 'goal': get.get('goal', [None])[0],
+            'start': None if start is None else [(start[0] + start[2]) / 2,
+                                                 (start[1] + start[3]) / 2]}
 
 
 def report_bag(bag: str, out: str | None = None, stream=sys.stdout) -> list:
@@ -55,7 +84,10 @@ def report_bag(bag: str, out: str | None = None, stream=sys.stdout) -> list:
     metrics = bag_metrics(bag)
     if not metrics.finished():
         raise ValueError(f'{bag}: no finished episode in the bag')
-    paths = metrics.write(out, meta={'source': 'bag', 'bag': os.path.abspath(bag)})
+    meta = {'source': 'bag', 'bag': os.path.abspath(bag)}
+    if metrics.world_map:
+        meta['world_map'] = metrics.world_map
+    paths = metrics.write(out, meta=meta)
     return paths + report_run(out, stream=stream)
 
 
@@ -136,7 +168,10 @@ def setting_notes() -> str:
 
 def report_path(path: str, out: str | None = None, stream=sys.stdout) -> int:
     """Dispatch `aj report PATH` on what PATH is."""
-    if is_bag(path):
+    from aj_bringup.sweep_report import is_sweep, write_sweep_report
+    if is_sweep(path):
+        paths = write_sweep_report(path, out)
+    elif is_bag(path):
         paths = report_bag(path, out, stream)
     elif is_run(path):
         paths = report_run(path, out, stream)
@@ -144,7 +179,8 @@ def report_path(path: str, out: str | None = None, stream=sys.stdout) -> int:
         paths = report_experiment(path, stream=stream, out=out)
     else:
         raise ValueError(f'{path}: not a bag (metadata.yaml / .mcap), a run folder '
-                         f'(episodes.csv) or an experiment folder (experiment.json)')
+                         f'(episodes.csv), an experiment folder (experiment.json) or a sweep '
+                         f'folder (sweep.json)')
     for p in paths:
         stream.write(f'wrote {p}\n')
     return 0
