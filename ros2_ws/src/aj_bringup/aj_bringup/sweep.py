@@ -210,7 +210,7 @@ def _check_point(path, base, point, folder, where):
         spec.meta()
     except ValueError as exc:
         text = str(exc)
-        text = text.removeprefix(f'{path}: ')
+        text = text.removeprefix(f'{path}: ').removeprefix(where.removeprefix('axes: ') + ': ')
         raise ValueError(f'{path}: {where}: {text}') from None
     return spec
 

@@ -1,0 +1,164 @@
+"""Issue 16, in-process: the sweep spec (its errors, grid, random and Latin-hypercube axes),
+judge and agent axes reaching the run, the tidy table, failures, resume and refusal."""
+
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from aj_bringup import experiment, sweep
+from aj_bringup.batch import run_batch
+from aj_bringup.presets import RunSpec
+from aj_bringup.sweep_report import TABLE_CSV, pareto_front
+
+SMALL = ('preset: shrl\nworld: hall\nepisodes: 2\nmax_steps: 150\nseed: 3\nseeds: 2\n')
+
+
+def write(tmp_path, text, name='spec.yaml'):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def aj(*args):
+    return subprocess.run([sys.executable, '-m', 'aj_bringup.cli', *args], capture_output=True,
+                          text=True, timeout=120)
+
+
+@pytest.mark.parametrize('body, key', [
+    ('axes: {judge.tactician.phi: []}', 'axes: judge.tactician.phi: empty axis'),
+    ('axes: {judge.tactician.phi: [0.5, 1.2]}', 'axes: judge.tactician.phi: forgiveness'),
+    ('axes: {judge.tactician.rho: [0.9]}', 'axes: judge.tactician.rho: punishment'),
+    ('axes: {judge.root.phi: [0.5]}', 'judge.root.phi: the run has no judge at the root'),
+    ('axes: {judge.tactician.gamma: [0.5]}', "unknown judge field 'gamma'"),
+    ('axes: {agent.tactician.nope: [1]}', "unknown key 'nope'"),
+    ('axes: {agent.tactician.alpha: {uniform: [0.1, 0.2]}}', 'sampling: continuous axes'),
+    ('axes: {world: [hall, nowhere]}', 'axes: world: no such file or shipped world: nowhere'),
+    ('axes: {phi: [0.5]}', 'axes: phi: unknown axis'),
+    ('axes: {}', 'axes: must be a non-empty mapping'),
+    ('colour: red\naxes: {battery: [true]}', 'colour: unknown key'),
+    ('axes: {judge.phi: {uniform: [0.2, 0.1]}}\nsampling: {samples: 3}', 'empty range'),
+    ('axes: {judge.phi: {uniform: [0.1, 0.2]}}\nsampling: {samples: 3, method: sobol}',
+     'sampling: method'),
+])
+def test_bad_spec_is_one_error_line_and_starts_nothing(tmp_path, body, key):
+    path = write(tmp_path, SMALL + body + '\n')
+    out = tmp_path / 'out'
+    result = aj('sweep', path, '--out', str(out))
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2, result.stderr
+    assert len(lines) == 1 and lines[0].startswith(f'error: {path}: '), lines
+    assert key in lines[0], lines[0]
+    assert not out.exists()
+
+
+def test_grid_product_in_spec_order(tmp_path):
+    s = sweep.load_sweep(write(tmp_path, SMALL + 'axes:\n  judge.tactician.rho: [1.5, 4.0]\n'
+                               '  judge.tactician.phi: [0.05, 0.5, 0.95]\n'))
+    assert [tuple(p.values()) for p in s.points] == [
+        (1.5, 0.05), (1.5, 0.5), (1.5, 0.95), (4.0, 0.05), (4.0, 0.5), (4.0, 0.95)]
+    tasks = sweep.plan_sweep(s, str(tmp_path / 'o'))
+    assert len(tasks) == 12 and [t.spec.seed for t in tasks[:2]] == [3, 4]
+    assert tasks[2].spec.judge_config_of('tactician').phi == 0.5
+
+
+def test_latin_hypercube_is_stratified_and_seeded():
+    u = sweep.sample_unit('lhs', 10, 3, seed=5)
+    for d in range(3):  # one sample in each tenth of every dimension
+        assert sorted(np.floor(u[:, d] * 10).astype(int)) == list(range(10))
+    assert np.array_equal(u, sweep.sample_unit('lhs', 10, 3, seed=5))
+    assert not np.array_equal(u, sweep.sample_unit('lhs', 10, 3, seed=6))
+    r = sweep.sample_unit('random', 50, 2, seed=1)
+    assert r.shape == (50, 2) and (r >= 0).all() and (r < 1).all()
+
+
+def test_continuous_axes_in_range_log_scale(tmp_path):
+    s = sweep.load_sweep(write(tmp_path, SMALL + 'axes:\n  judge.phi: [0.5]\n'
+                               '  judge.lower_bound: {log_uniform: [1.0e-4, 1.0e-2]}\n'
+                               'sampling: {method: lhs, samples: 4, seed: 2}\n'))
+    bounds = sorted(p['judge.lower_bound'] for p in s.points)
+    assert len(bounds) == 4 and 1e-4 <= bounds[0] and bounds[-1] <= 1e-2
+    # stratified in log10: one sample per quarter of [-4, -2]
+    assert sorted(int((math.log10(b) + 4) // 0.5) for b in bounds) == [0, 1, 2, 3]
+
+
+def test_judge_axis_equals_the_table3_row_it_spells(tmp_path):
+    """judge.tactician.phi 0.45 over row 1 is row 2 (j0 0.95, phi 0.45, rho 1.5): the same
+    episodes; phi 0.05 is another run."""
+    base = RunSpec(preset='shrl', episodes=2, seed=4, max_steps=150,
+                   world=sweep._world('', 'world', '.', 'hall'))
+    row2 = run_batch(base.__class__(**{**base.__dict__, 'judge_row': 2}))
+    point = sweep.apply_point(base, {'judge.tactician.phi': 0.45})
+    assert point.judge_params == (('tactician', 'phi', 0.45),)
+    assert run_batch(point).finished() == row2.finished()
+    other = sweep.apply_point(base, {'judge.tactician.phi': 0.05})
+    assert run_batch(other).finished() != row2.finished()
+
+
+def test_agent_axis_reaches_the_learner():
+    base = RunSpec(preset='shrl', episodes=1, max_steps=100)
+    spec = sweep.apply_point(base, {'agent.tactician.alpha': 0.3})
+    assert spec.agent_settings.hierarchy.tactician.sarsa.alpha == 0.3
+    assert spec.meta()['agent_config']['tactician'] == {'alpha': 0.3}
+    assert 'agent_params' not in base.meta() and 'judges' not in base.meta()
+
+
+def test_pareto_front():
+    pairs = [(0, -300), (1, -200), (2, -250), (3, -100), (3, -150), (float('nan'), 0)]
+    assert pareto_front(pairs) == [0, 1, 3]
+
+
+def read_table(out):
+    with open(out / TABLE_CSV) as f:
+        return list(csv.DictReader(f))
+
+
+def test_table_failures_resume_and_refusal(tmp_path, monkeypatch, capsys):
+    path = write(tmp_path, SMALL + 'axes:\n  judge.tactician.phi: [0.5, 0.95]\n')
+    out = tmp_path / 'out'
+    real = experiment.run_task
+
+    def flaky(task):
+        if task.setting == 'p0002' and task.trial == 1:
+            raise RuntimeError('boom in trial')
+        return real(task)
+    monkeypatch.setattr(experiment, 'run_task', flaky)
+    assert sweep.run_sweep(path, out=str(out), workers=1) == 1
+    err = capsys.readouterr().err
+    assert 'sweep spec: 3/4 trials done, 1 failed; first: p0002 trial 1: RuntimeError: boom' \
+        in err
+    rows = read_table(out)
+    assert [(r['point'], r['trial'], r['seed'], r['status']) for r in rows] == [
+        ('p0001', '1', '3', 'done'), ('p0001', '2', '4', 'done'),
+        ('p0002', '1', '3', 'failed'), ('p0002', '2', '4', 'done')]
+    assert 'boom in trial' in rows[2]['error'] and rows[2]['return'] == ''
+    assert json.loads((out / 'failures.json').read_text())[0]['point'] == 'p0002'
+    for row in rows:
+        assert row['judge.tactician.phi'] == ('0.5' if row['point'] == 'p0001' else '0.95')
+    # the measures are the run folder's
+    first = json.loads((out / 'runs' / 'p0001' / 'trial_1' / 'run.json').read_text())
+    assert first['judges']['tactician']['phi'] == 0.5 and first['seed'] == 3
+    assert float(rows[0]['actions']) > 0 and float(rows[0]['return']) < 0
+    stamp = (out / 'runs' / 'p0001' / 'trial_1' / 'run.json').stat().st_mtime_ns
+    # resume: only the failed trial runs, the table is whole
+    monkeypatch.setattr(experiment, 'run_task', real)
+    assert sweep.run_sweep(path, out=str(out), workers=1) == 0
+    assert '(3 already done)' in capsys.readouterr().err
+    assert (out / 'runs' / 'p0001' / 'trial_1' / 'run.json').stat().st_mtime_ns == stamp
+    assert [r['status'] for r in read_table(out)] == ['done'] * 4
+    assert (out / 'SWEEP.md').is_file() and (out / 'pareto.png').is_file()
+    # `aj report` redraws the same table
+    table = (out / TABLE_CSV).read_text()
+    (out / TABLE_CSV).unlink()
+    assert aj('report', str(out)).returncode == 0
+    assert (out / TABLE_CSV).read_text() == table
+    # another spec in the same folder is refused, naming the difference
+    other = write(tmp_path, SMALL + 'axes:\n  judge.tactician.phi: [0.5, 0.9]\n', 'spec.yaml')
+    result = aj('sweep', other, '--out', str(out))
+    assert result.returncode == 2
+    assert 'made with another spec: axes.judge.tactician.phi is [0.5, 0.95] there' \
+        in result.stderr
