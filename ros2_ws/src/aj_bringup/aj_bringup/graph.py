@@ -171,6 +171,13 @@ class Runner:
         self._unheard = list(spec.judged_levels)   # levels whose verdicts are not subscribed
         # Before any node starts: the env starts once its step publisher matched this one.
         self._subscribe(StepEvent, 'step', self._on_step, DECISION_SUB)
+        # The track (odom, paired with the step events by stamp) and the strategy ends.
+        from nav_msgs.msg import Odometry
+        self._subscribe(Odometry, 'odom', self._on_odom, DECISION_SUB)
+        if spec.agent == 'hrl':
+            from aj_msgs.msg import OptionChoice
+            self._subscribe(OptionChoice, 'tactician/status', self.metrics.on_status,
+                            DECISION_SUB)
         self.started = time.monotonic()
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
@@ -225,6 +232,11 @@ class Runner:
                 for name in first
                 if name in last and first[name][0] == last[name][0]
                 and None not in (first[name][1], last[name][1])}
+
+    def _on_odom(self, msg) -> None:
+        stamp = msg.header.stamp
+        position = msg.pose.pose.position
+        self.metrics.on_pose(stamp.sec * 10**9 + stamp.nanosec, position.x, position.y)
 
     def _on_step(self, msg) -> None:
         self.ticks += 1

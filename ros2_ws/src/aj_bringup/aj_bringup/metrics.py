@@ -7,7 +7,10 @@ floats are rounded through float32 (the message field type) before they are summ
 a graph run and an in-process run of the same seed write byte-identical files.
 
 Files written (docs/ARCHITECTURE.md, "Run folders"): `episodes.csv`, `collisions.csv`,
-`judge.csv`, `run.json`.
+`judge.csv`, `strategies.csv`, `track.csv`, `run.json`. Positions come as poses keyed by their
+stamp (`on_pose`: the env's `odom`, or `UavEnv.position` in-process, given before the tick's
+step event), strategy ends as the tactician's terminations (`on_status`: `tactician/status`, or
+the hierarchy's `last_termination` in-process).
 """
 
 import csv
@@ -24,7 +27,18 @@ EPISODE_COLUMNS = ('episode', 'steps', 'return', 'collisions', 'fast_collisions'
                    'interjections', 'battery_depletions', 'reached_goal')
 COLLISION_COLUMNS = ('episode', 'tick', 'speed')
 JUDGE_COLUMNS = ('episode', 'level', 'decisions', 'interjections', 'mean_probability', 'states')
+STRATEGY_COLUMNS = ('episode', 'strategy', 'reason', 'count', 'ticks')
+TRACK_COLUMNS = ('episode', 'tick', 'x', 'y')
 LEVELS = ('tactician', 'strategist', 'root')
+#: Strategy names by option number (aj_msgs/OptionChoice: UP..LEFT = 0..3, RECHARGE = 4).
+STRATEGIES = ('up', 'right', 'down', 'left', 'recharge')
+#: How a strategy ended (strategies.csv 'reason'): at its subgoal in a quiet interval, at its
+#: subgoal in an interval with a bounce, at its tick cap, at the episode end.
+OUTCOMES = ('subgoal', 'subgoal_bounce', 'step_cap', 'episode_end')
+#: OptionChoice.reason -> outcome (REASON_SUBGOAL, REASON_STEP_CAP, REASON_EPISODE_END).
+_REASONS = {1: 'subgoal', 2: 'step_cap', 3: 'episode_end'}
+#: Poses older than this before the newest step event are dropped unused [ns of sim time].
+POSE_WINDOW_NS = 100 * 10**9
 #: Impact speed from which a collision counts as fast (paper Table 1: v_safe) [m/s].
 V_SAFE = 2.5
 
@@ -45,6 +59,11 @@ class _Ticks:
         self._seen = bytearray()
         self._other = set()
 
+    def __contains__(self, tick: int) -> bool:
+        if tick < 0:
+            return tick in self._other
+        return tick < len(self._seen) and bool(self._seen[tick])
+
     def add(self, tick: int) -> bool:
         """Record `tick`; False if it was recorded before."""
         seen = self._seen
@@ -59,6 +78,16 @@ class _Ticks:
             return False
         seen[tick] = 1
         return True
+
+
+def stamp_ns(event):
+    """The sim-time stamp of a step event in integer ns: a message's header stamp, a
+    StepInfo's `sim_time` (the same instant); None for an event that has neither."""
+    header = getattr(event, 'header', None)
+    if header is not None:
+        return int(header.stamp.sec) * 10**9 + int(header.stamp.nanosec)
+    sim_time = getattr(event, 'sim_time', None)
+    return None if sim_time is None else round(sim_time * 1e9)
 
 
 def level_name(level) -> str:
@@ -114,6 +143,22 @@ class RunMetrics:
         #: ticks counted per episode (steps) and per (level, episode) (verdicts)
         self._seen_steps: dict[int, _Ticks] = {}
         self._seen_verdicts: dict[tuple[str, int], _Ticks] = {}
+        #: stamp -> distinct positions at that stamp, in arrival order (an episode's last tick
+        #: and the next episode's tick 0 share a stamp)
+        self._poses: dict[int, list] = {}
+        #: (stamp, index) -> (episode, tick) of step events whose pose has not come yet
+        self._pose_wanted: dict[tuple[int, int], tuple[int, int]] = {}
+        self._newest_stamp = 0
+        #: episode -> tick -> (x, y), kept for the episodes the track may show
+        self._track: dict[int, dict[int, tuple]] = {}
+        self._track_dropped: set = set()
+        #: (episode, strategy, outcome) -> [count, ticks]; terminations waiting for their step
+        self._strategies: dict[tuple[int, int, str], list] = {}
+        self._status_waiting: dict[tuple[int, int], tuple[int, int, int]] = {}
+        self._seen_status: dict[int, _Ticks] = {}
+        self._bounce_ticks: set = set()
+        #: The map as run.json's 'world_map', when the source carries it (a bag's markers).
+        self.world_map: dict | None = None
 
     def _row(self, episode: int) -> EpisodeRow:
         row = self.episodes.get(episode)
@@ -130,6 +175,9 @@ class RunMetrics:
             seen = self._seen_steps[row.episode] = _Ticks()
         if not seen.add(tick):
             return  # a step event received again (re-send, late-match history) counts once
+        stamp = stamp_ns(step)
+        if stamp is not None:
+            self._place(row.episode, tick, stamp, bool(step.done))
         if tick == 0:
             return
         row.steps += 1
@@ -140,12 +188,115 @@ class RunMetrics:
             if speed >= self.v_safe:
                 row.fast_collisions += 1
             self.collisions.append((row.episode, tick, speed))
+            self._bounce_ticks.add((row.episode, tick))
         if step.battery_depleted:
             row.battery_depletions += 1
         if step.goal_reached:
             row.reached_goal = True
         if step.done:
             row.done = True
+            self._keep_tracks()
+        waiting = self._status_waiting.pop((row.episode, tick), None) \
+            if self._status_waiting else None
+        if waiting is not None:
+            self._count_strategy(row.episode, tick, *waiting)
+
+    # ----------------------------------------------------------------------- the track --
+    def on_pose(self, stamp: int, x: float, y: float) -> None:
+        """The UAV's position at sim time `stamp` [ns] (odom, or the env core's position);
+        paired with the step event of the same stamp, in whichever order they come."""
+        stamp, pose = int(stamp), (float(x), float(y))
+        poses = self._poses.setdefault(stamp, [])
+        if pose in poses:
+            return  # the same reading again (a re-sent tick)
+        poses.append(pose)
+        wanted = self._pose_wanted.pop((stamp, len(poses) - 1), None)
+        if wanted is not None:
+            self._set_pose(*wanted, pose)
+
+    def _place(self, episode: int, tick: int, stamp: int, done: bool) -> None:
+        # tick 0 of episode e > 0 shares its stamp with the last tick of episode e - 1, whose
+        # pose came first: it takes the second pose of the stamp, every other tick the first
+        index = 1 if tick == 0 and episode > 0 else 0
+        poses = self._poses.get(stamp)
+        if poses is not None and len(poses) > index:
+            self._set_pose(episode, tick, poses[index])
+            if not done:  # a done tick's stamp is wanted again by the next tick 0
+                del self._poses[stamp]
+        else:
+            self._pose_wanted[stamp, index] = (episode, tick)
+        if stamp > self._newest_stamp:
+            self._newest_stamp = stamp
+            if len(self._poses) > 1000:  # readings no step event will take (realtime)
+                old = self._newest_stamp - POSE_WINDOW_NS
+                for key in [k for k in self._poses if k < old]:
+                    del self._poses[key]
+                for key in [k for k in self._pose_wanted if k[0] < old]:
+                    del self._pose_wanted[key]
+
+    def _set_pose(self, episode: int, tick: int, pose: tuple) -> None:
+        if episode not in self._track_dropped:
+            self._track.setdefault(episode, {})[tick] = pose
+
+    def track_episodes(self) -> list[int]:
+        """The episodes the track shows (indices from 0): the first, the best (highest
+        return; the earlier on ties) and the last of the finished episodes."""
+        done = self.finished()
+        if not done:
+            return []
+        best = max(done, key=lambda row: (row.ret, -row.episode))
+        return sorted({done[0].episode, best.episode, done[-1].episode})
+
+    def _keep_tracks(self) -> None:
+        """Drop the positions of finished episodes the track can no longer show."""
+        keep = set(self.track_episodes())
+        for episode in [e for e, row in self.episodes.items() if row.done and e not in keep]:
+            self._track.pop(episode, None)
+            self._track_dropped.add(episode)
+
+    def track_rows(self) -> list[tuple]:
+        """(episode, tick, x, y) of the track's episodes, by episode and tick."""
+        return [(episode, tick, *pose) for episode in self.track_episodes()
+                for tick, pose in sorted(self._track.get(episode, {}).items())]
+
+    # ------------------------------------------------------------------ strategy outcomes --
+    def on_status(self, status) -> None:
+        """Count the end of a strategy: any object with the OptionChoice fields (option,
+        tick, episode, terminated, reason, duration) of `tactician/status`; "none active"
+        (NO_OPTION at an episode start) is not a strategy. Counted once per episode and tick;
+        a subgoal reached in an interval with a bounce is 'subgoal_bounce'."""
+        option, reason = int(status.option), int(status.reason)
+        if not status.terminated or option >= len(STRATEGIES) or reason not in _REASONS:
+            return
+        episode, tick = int(status.episode), int(status.tick)
+        seen = self._seen_status.get(episode)
+        if seen is None:
+            seen = self._seen_status[episode] = _Ticks()
+        if not seen.add(tick):
+            return
+        steps = self._seen_steps.get(episode)
+        if steps is not None and tick in steps:  # its step event has been counted
+            self._count_strategy(episode, tick, option, reason, int(status.duration))
+        else:  # wait for the step event (it says whether the interval had a bounce)
+            self._status_waiting[episode, tick] = (option, reason, int(status.duration))
+
+    def _count_strategy(self, episode, tick, option, reason, duration) -> None:
+        outcome = _REASONS[reason]
+        if outcome == 'subgoal' and (episode, tick) in self._bounce_ticks:
+            outcome = 'subgoal_bounce'
+        counts = self._strategies.setdefault((episode, option, outcome), [0, 0])
+        counts[0] += 1
+        counts[1] += duration
+
+    def strategy_rows(self) -> list[tuple]:
+        """(episode, strategy name, outcome, count, ticks) of every finished episode, by
+        episode, strategy and outcome (the orders of STRATEGIES and OUTCOMES)."""
+        done = {row.episode for row in self.finished()}
+        return [(episode, STRATEGIES[option], outcome, count, ticks)
+                for (episode, option, outcome), (count, ticks) in sorted(
+                    self._strategies.items(),
+                    key=lambda item: (item[0][0], item[0][1], OUTCOMES.index(item[0][2])))
+                if episode in done]
 
     def on_verdict(self, level, verdict) -> None:
         """Count one judge decision of `level` (a name or a JudgeVerdict level constant); one
@@ -186,7 +337,8 @@ class RunMetrics:
 
     # ---------------------------------------------------------------------------- writing --
     def write(self, out_dir: str, meta: dict | None = None) -> list[str]:
-        """Write episodes.csv, collisions.csv, judge.csv (and run.json with `meta`)."""
+        """Write episodes.csv, collisions.csv, judge.csv, strategies.csv, track.csv (and
+        run.json with `meta`)."""
         os.makedirs(out_dir, exist_ok=True)
         done = {row.episode for row in self.finished()}
         paths = []
@@ -215,6 +367,20 @@ class RunMetrics:
             writer.writerow(JUDGE_COLUMNS)
             for episode, level, decisions, inter, mean, states in self.judge_rows():
                 writer.writerow((episode + 1, level, decisions, inter, f'{mean:.6f}', states))
+        paths.append(path)
+        path = os.path.join(out_dir, 'strategies.csv')
+        with open(path, 'w', newline='') as f:
+            writer = csv.writer(f, lineterminator='\n')
+            writer.writerow(STRATEGY_COLUMNS)
+            for episode, strategy, outcome, count, ticks in self.strategy_rows():
+                writer.writerow((episode + 1, strategy, outcome, count, ticks))
+        paths.append(path)
+        path = os.path.join(out_dir, 'track.csv')
+        with open(path, 'w', newline='') as f:
+            writer = csv.writer(f, lineterminator='\n')
+            writer.writerow(TRACK_COLUMNS)
+            for episode, tick, x, y in self.track_rows():
+                writer.writerow((episode + 1, tick, f'{x:.4f}', f'{y:.4f}'))
         paths.append(path)
         if meta is not None:
             path = os.path.join(out_dir, 'run.json')
