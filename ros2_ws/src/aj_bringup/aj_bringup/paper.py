@@ -166,6 +166,39 @@ def paper_values(name: str) -> Dict[str, float]:
     return {}
 
 
+#: What a bounce adds to an interval's reward: -10 instead of the step's -1 (Section IV.A) [-].
+BOUNCE_EXTRA = 9.0
+
+
+def implied_rates(name: str) -> Dict[str, float]:
+    """The per-episode and per-action figures that a setting's published numbers imply.
+
+    Collisions per episode are the per-trial total over EPISODES. Actions per episode: the
+    published number when there is one (the random agent), else from the return, as
+    return = -actions - BOUNCE_EXTRA x (intervals with a bounce), taking every collision as an
+    interval of its own (so the actions are a lower bound when intervals hold several). Keys:
+    'actions', 'collisions_per_episode' and, per primitive action, 'collisions_per_action',
+    'fast_per_action', 'interjections_per_action' (those the numbers allow; {} for none).
+    """
+    values = paper_values(name)
+    if 'collisions' not in values:
+        return {}
+    per_episode = values['collisions'] / EPISODES
+    if 'actions' in values:
+        actions = values['actions']
+    elif 'return' in values:
+        actions = -values['return'] - BOUNCE_EXTRA * per_episode
+    else:
+        return {}
+    rates = {'actions': actions, 'collisions_per_episode': per_episode,
+             'collisions_per_action': per_episode / actions}
+    for key, rate in (('fast_collisions', 'fast_per_action'),
+                      ('interjections', 'interjections_per_action')):
+        if key in values:
+            rates[rate] = values[key] / EPISODES / actions
+    return rates
+
+
 def paper_source(name: str) -> str:
     """Which table or section :func:`paper_values` comes from ('' when none)."""
     key = name.lower()
