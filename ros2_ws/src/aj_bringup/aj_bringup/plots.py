@@ -177,3 +177,99 @@ def save_figure(path: Union[str, Path], panels: Sequence[Panel], title: str = ''
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format='png')
     return path
+
+
+# ----------------------------------------------------------------------------- the track
+
+
+@dataclass(frozen=True)
+class MapLayout:
+    """What a track figure draws under the path: the map's size, walls, goal and start [m]."""
+
+    #: (width, height) of the map; the figure's extent.
+    size: Tuple[float, float]
+    #: Inner walls as (x0, y0, x1, y1) rectangles.
+    walls: Tuple[Tuple[float, float, float, float], ...] = ()
+    #: Goal region (x0, y0, x1, y1), or None.
+    goal: Optional[Tuple[float, float, float, float]] = None
+    #: Start (x, y), or None.
+    start: Optional[Tuple[float, float]] = None
+
+
+@dataclass(frozen=True)
+class TrackPanel:
+    """One episode on the map: its path and its collisions, each with its impact speed."""
+
+    title: str
+    #: The UAV's position at every tick of the episode [m].
+    x: np.ndarray
+    y: np.ndarray
+    #: Where each collision is marked (the position at the end of its interval) [m].
+    hit_x: np.ndarray
+    hit_y: np.ndarray
+    #: Impact speed of each collision [m/s].
+    hit_speed: np.ndarray
+
+
+def _draw_map(ax, layout: MapLayout) -> None:
+    from matplotlib.patches import Rectangle
+    width, height = layout.size
+    ax.add_patch(Rectangle((0, 0), width, height, fill=False, ec='0.2', lw=2.0))
+    for x0, y0, x1, y1 in layout.walls:
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color='0.55', lw=0))
+    if layout.goal is not None:
+        x0, y0, x1, y1 = layout.goal
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color='tab:green', alpha=0.35,
+                               lw=0, label='goal'))
+    if layout.start is not None:
+        ax.plot(*layout.start, marker='^', ms=9, color='tab:blue', ls='none', label='start')
+    ax.set_xlim(-0.3, width + 0.3)
+    ax.set_ylim(-0.3, height + 0.3)
+
+
+def save_track_figure(path: Union[str, Path], layout: MapLayout, panels: Sequence[TrackPanel],
+                      title: str = '', v_safe: float = 2.5, v_max: float = 3.0) -> Path:
+    """Draw each episode's path on the map, one panel per episode side by side, with every
+    collision a dot coloured by its impact speed (0 to ``v_max``; ringed at or above
+    ``v_safe``), and write one PNG to ``path``."""
+    if not panels:
+        raise ValueError(f'plots: {path}: a track figure needs at least one episode')
+    path = Path(path)
+    side = 4.6
+    fig = Figure(figsize=(side * len(panels) + 1.0, side + (0.5 if title else 0.2)), dpi=DPI,
+                 layout='constrained')
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(panels), squeeze=False).ravel()
+    dots = None
+    for ax, panel in zip(axes, panels):
+        _draw_map(ax, layout)
+        ax.plot(panel.x, panel.y, color='tab:blue', lw=0.9, alpha=0.75, label='path')
+        if len(panel.x):
+            ax.plot(panel.x[-1], panel.y[-1], marker='o', ms=6, color='k', ls='none',
+                    label='end')
+        speed = np.asarray(panel.hit_speed, dtype=float)
+        fast = speed >= v_safe
+        dots = ax.scatter(panel.hit_x, panel.hit_y, c=speed, cmap='plasma', vmin=0.0,
+                          vmax=v_max, s=26, lw=0, zorder=3, label='collision')
+        if np.any(fast):
+            ax.scatter(np.asarray(panel.hit_x)[fast], np.asarray(panel.hit_y)[fast], s=70,
+                       facecolors='none', edgecolors='k', lw=0.9, zorder=4,
+                       label=f'v >= {v_safe:g} m/s')
+        ax.set_aspect('equal')
+        ax.set_title(panel.title, fontsize=9)
+        ax.set_xlabel('x [m]')
+        ax.set_ylabel('y [m]')
+    handles = {}
+    for ax in axes:  # one legend for every panel, below them, off the map
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, handle)
+    fig.legend(handles.values(), handles.keys(), loc='outside lower center', ncols=len(handles),
+               fontsize=8, frameon=False)
+    bar = fig.colorbar(dots, ax=list(axes), shrink=0.85, pad=0.01)
+    bar.set_label('impact speed [m/s]')
+    bar.ax.axhline(v_safe, color='k', lw=1.0)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format='png')
+    return path

@@ -40,13 +40,16 @@ from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Uni
 import numpy as np
 
 from aj_bringup import paper
-from aj_bringup.plots import Panel, Series, save_figure
+from aj_bringup.metrics import OUTCOMES
+from aj_bringup.plots import (MapLayout, Panel, Series, TrackPanel, save_figure,
+                              save_track_figure)
 from aj_bringup.stats import MeanCI, curve_ci, mean_ci
 
 PathLike = Union[str, Path]
 
 EPISODES_CSV, COLLISIONS_CSV, JUDGE_CSV, RUN_JSON = (
     'episodes.csv', 'collisions.csv', 'judge.csv', 'run.json')
+STRATEGIES_CSV, TRACK_CSV = 'strategies.csv', 'track.csv'
 COLUMNS = {
     EPISODES_CSV: (('episode', int), ('steps', int), ('return', float), ('collisions', int),
                    ('fast_collisions', int), ('interjections', int),
@@ -54,7 +57,12 @@ COLUMNS = {
     COLLISIONS_CSV: (('episode', int), ('tick', int), ('speed', float)),
     JUDGE_CSV: (('episode', int), ('level', str), ('decisions', int), ('interjections', int),
                 ('mean_probability', float), ('states', int)),
+    STRATEGIES_CSV: (('episode', int), ('strategy', str), ('reason', str), ('count', int),
+                     ('ticks', int)),
+    TRACK_CSV: (('episode', int), ('tick', int), ('x', float), ('y', float)),
 }
+#: Files a run folder may lack (no rows then); episodes.csv is required.
+OPTIONAL_CSV = (COLLISIONS_CSV, JUDGE_CSV, STRATEGIES_CSV, TRACK_CSV)
 #: Float columns that may hold NaN (a level that made no decision in an episode).
 NAN_ALLOWED = {'mean_probability'}
 
@@ -98,6 +106,10 @@ class Run:
     collisions: Table
     judge: Table
     meta: dict
+    #: strategies.csv: strategy ends per episode, strategy and outcome (no rows: no hierarchy).
+    strategies: Table
+    #: track.csv: the UAV's position at every tick of the track's episodes.
+    track: Table
 
     @property
     def n_episodes(self) -> int:
@@ -159,6 +171,11 @@ def _row_problem(file: str, row: dict, previous: Optional[dict]) -> Optional[str
             return f"column 'reached_goal': must be 0 or 1, got {row['reached_goal']}"
     if file == COLLISIONS_CSV and row['speed'] < 0:
         return f"column 'speed': must be >= 0, got {row['speed']}"
+    if file == STRATEGIES_CSV:
+        if row['reason'] not in OUTCOMES:
+            return f"column 'reason': must be one of {', '.join(OUTCOMES)}, got {row['reason']}"
+        if row['count'] < 1:
+            return f"column 'count': must be >= 1, got {row['count']}"
     if file == JUDGE_CSV:
         if row['interjections'] > row['decisions']:
             return 'interjections exceed decisions'
@@ -217,7 +234,8 @@ def _read_meta(path: Path) -> dict:
 
 def load_run(run_dir: PathLike) -> Run:
     """Read a run folder. episodes.csv is required (at least one episode); collisions.csv,
-    judge.csv and run.json are read when present (absent: no rows / empty meta)."""
+    judge.csv, strategies.csv, track.csv and run.json are read when present (absent: no rows
+    / empty meta)."""
     run_dir = Path(run_dir)
     if not (run_dir / EPISODES_CSV).is_file():
         raise RunFormatError(f'{run_dir / EPISODES_CSV}: missing (not a run folder)')
@@ -225,9 +243,9 @@ def load_run(run_dir: PathLike) -> Run:
     if not len(episodes):
         raise RunFormatError(f'{run_dir / EPISODES_CSV}: no episodes')
     tables = {f: read_table(run_dir / f) if (run_dir / f).is_file() else _empty_table(f)
-              for f in (COLLISIONS_CSV, JUDGE_CSV)}
+              for f in OPTIONAL_CSV}
     return Run(run_dir, episodes, tables[COLLISIONS_CSV], tables[JUDGE_CSV],
-               _read_meta(run_dir / RUN_JSON))
+               _read_meta(run_dir / RUN_JSON), tables[STRATEGIES_CSV], tables[TRACK_CSV])
 
 
 # ----------------------------------------------------------------------------- measures
@@ -250,17 +268,32 @@ class Measure:
 MEASURES: Tuple[Measure, ...] = (
     Measure('return', 'Average return per episode', 'Return', 1),
     Measure('collisions', 'Total collisions', 'Collisions', 1, True),
+    Measure('collisions_per_action', 'Collisions per primitive action', 'Coll./action', 4),
     Measure('fast_collisions', 'Total collisions v >= 2.5 m/s', 'Fast (v >= 2.5)', 1, True),
+    Measure('fast_per_action', 'Collisions v >= 2.5 m/s per primitive action',
+            'Fast/action', 5),
     Measure('ratio', 'Average ratio fast / total (per episode, paper Section V.E)',
             'Avg ratio', 3),
     Measure('pooled_share', 'Pooled fast share (total fast / total; not the paper ratio)',
             'Pooled fast share', 3),
     Measure('interjections', 'Interjections (total)', 'Interjections', 1, True),
+    Measure('interjections_per_action', 'Interjections per primitive action',
+            'Interj./action', 4),
     Measure('battery_depletions', 'Battery depletions (total)', 'Depletions', 1, True),
     Measure('actions', 'Average actions per episode', 'Actions/episode', 1),
     Measure('convergence', 'Episode of convergence', 'Convergence ep.', 1, True),
 )
-MEASURE = {m.key: m for m in MEASURES}
+#: Per-action rates: key -> the total it divides by the run's primitive actions.
+PER_ACTION = {'collisions_per_action': 'collisions', 'fast_per_action': 'fast_collisions',
+              'interjections_per_action': 'interjections'}
+#: How the strategies ended (strategies.csv); NaN for a run without strategies.
+STRATEGY_MEASURES: Tuple[Measure, ...] = (
+    Measure('strategies_per_episode', 'Strategies per episode', 'Strategies/episode', 1),
+    Measure('strategy_length', 'Mean strategy length [ticks]', 'Length', 1),
+    *(Measure(f'share_{o}', f'Share of strategies ended: {o.replace("_", " ")}',
+              f'{o.replace("_", " ")}', 3) for o in OUTCOMES),
+)
+MEASURE = {m.key: m for m in MEASURES + STRATEGY_MEASURES}
 
 
 def moving_average(values: Sequence[float], window: int) -> np.ndarray:
@@ -312,12 +345,38 @@ def average_ratio(run: Run) -> float:
     return float(finite.mean()) if finite.size else math.nan
 
 
+def strategy_outcomes(run: Run) -> Dict[str, Tuple[int, int]]:
+    """Outcome -> (strategies, ticks) over the run's episodes, every outcome of OUTCOMES."""
+    st = run.strategies
+    keep = st['episode'] <= run.n_episodes
+    return {o: (int(st['count'][keep & (st['reason'] == o)].sum()),
+                int(st['ticks'][keep & (st['reason'] == o)].sum())) for o in OUTCOMES}
+
+
+def strategy_measures(run: Run) -> Dict[str, float]:
+    """The measures of :data:`STRATEGY_MEASURES` for one run (NaN without strategies)."""
+    outcomes = strategy_outcomes(run)
+    count = sum(c for c, _ in outcomes.values())
+    if not count:
+        return {m.key: math.nan for m in STRATEGY_MEASURES}
+    values = {'strategies_per_episode': count / run.n_episodes,
+              'strategy_length': sum(t for _, t in outcomes.values()) / count}
+    values.update({f'share_{o}': c / count for o, (c, _) in outcomes.items()})
+    return values
+
+
 def summarise(run: Run) -> Dict[str, float]:
-    """The measures of :data:`MEASURES` for one run (NaN where undefined)."""
+    """The measures of :data:`MEASURES` and :data:`STRATEGY_MEASURES` for one run (NaN
+    where undefined); per-action rates are the run's totals over its primitive actions."""
     ep = run.episodes
     collisions, fast = int(ep['collisions'].sum()), int(ep['fast_collisions'].sum())
     converged = convergence_episode(ep['steps'])
-    return {
+    actions = int(ep['steps'].sum())
+    totals = {'collisions': collisions, 'fast_collisions': fast,
+              'interjections': int(ep['interjections'].sum())}
+    rates = {key: totals[total] / actions if actions else math.nan
+             for key, total in PER_ACTION.items()}
+    return {**rates, **strategy_measures(run),
         'return': float(ep['return'].mean()),
         'collisions': float(collisions),
         'fast_collisions': float(fast),
@@ -378,14 +437,30 @@ def consistency(run: Run) -> List[str]:
 # ----------------------------------------------------------------------------- formatting
 
 
+def published_values(name: str) -> Dict[str, float]:
+    """The paper's numbers of a setting by measure key, with the per-action rates its
+    numbers imply (paper.implied_rates) beside the published ones."""
+    implied = paper.implied_rates(name)
+    return {**paper.paper_values(name), **{k: implied[k] for k in PER_ACTION if k in implied}}
+
+
+IMPLIED_NOTE = ('The paper\'s per-action rates are implied, not published: its totals over '
+                f'{paper.EPISODES} episodes and its actions per episode from '
+                'return = -actions - 9 x (intervals with a bounce), each collision taken as '
+                'an interval of its own (paper.implied_rates).')
+
+
 def _fmt(value: float, digits: int = 1, integer: bool = False) -> str:
     if value is None or not math.isfinite(value):
         return 'n/a'
     return f'{value:.0f}' if integer and float(value).is_integer() else f'{value:.{digits}f}'
 
 
-def _fmt_paper(value: Optional[float]) -> str:
-    return '-' if value is None else f'{value:g}'
+def _fmt_paper(value: Optional[float], key: str = '') -> str:
+    """A paper number as published; an implied per-action rate to its measure's digits."""
+    if value is None:
+        return '-'
+    return _fmt(value, MEASURE[key].digits) if key in PER_ACTION else f'{value:g}'
 
 
 def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -479,6 +554,94 @@ def run_panels(run: Run) -> Dict[str, List[Panel]]:
     return figures
 
 
+def run_map(run: Run) -> Optional[MapLayout]:
+    """The map of a run: run.json's 'world_map' (a bag's world markers), else its 'world'
+    (a world file or a shipped world's name); None when neither can be read."""
+    given = run.meta.get('world_map')
+    if isinstance(given, dict) and given.get('size'):
+        return MapLayout(tuple(given['size']), tuple(map(tuple, given.get('walls') or ())),
+                         tuple(given['goal']) if given.get('goal') else None,
+                         tuple(given['start']) if given.get('start') else None)
+    name = run.meta.get('world')
+    if not isinstance(name, str) or not name:
+        return None
+    from aj_sim.world import WorldError, load_world
+    for candidate in (name, Path(name).stem):
+        try:
+            world = load_world(candidate)
+        except (WorldError, OSError):
+            continue
+        return MapLayout(tuple(world.size), tuple(tuple(w) for w in world.walls),
+                         tuple(world.goal), tuple(world.start))
+    return None
+
+
+def track_episodes(run: Run) -> List[Tuple[str, int]]:
+    """(role, episode) of the track's episodes, in the order first, best, last; best: the
+    highest return, the earlier on ties (as RunMetrics.track_episodes chose them)."""
+    ep = run.episodes
+    first, last = int(ep['episode'][0]), int(ep['episode'][-1])
+    best = int(ep['episode'][int(np.argmax(ep['return']))])
+    roles = [('first', first), ('best', best), ('last', last)]
+    return [(role, e) for i, (role, e) in enumerate(roles) if e not in [x for _, x in roles[:i]]]
+
+
+def track_panels(run: Run) -> List[TrackPanel]:
+    """One panel per track episode that track.csv holds: its path and its collisions,
+    each marked at the position of the tick whose interval had it."""
+    tr, c, ep = run.track, run.collisions, run.episodes
+    panels = []
+    for role, episode in track_episodes(run):
+        rows = tr['episode'] == episode
+        if not np.any(rows):
+            continue
+        ticks, x, y = tr['tick'][rows], tr['x'][rows], tr['y'][rows]
+        order = np.argsort(ticks, kind='stable')
+        ticks, x, y = ticks[order], x[order], y[order]
+        hits = c['episode'] == episode
+        at = np.searchsorted(ticks, c['tick'][hits])
+        known = (at < ticks.size) & (ticks[np.minimum(at, ticks.size - 1)] == c['tick'][hits])
+        i = episode - 1
+        title = (f'{role} episode ({episode}): {ep["steps"][i]} actions, return '
+                 f'{ep["return"][i]:g}, {ep["collisions"][i]} collisions '
+                 f'({ep["fast_collisions"][i]} fast)')
+        panels.append(TrackPanel(title, x, y, x[at[known]], y[at[known]],
+                                 c['speed'][hits][known]))
+    return panels
+
+
+def write_track_figure(run: Run, path: Path, title: str = '') -> Optional[Path]:
+    """track.png of a run (None when track.csv has no rows of its track episodes)."""
+    panels = track_panels(run)
+    if not panels:
+        return None
+    layout = run_map(run)
+    if layout is None:  # no map: the extent of the positions
+        layout = MapLayout((float(max(run.track['x'].max(), 1.0)),
+                            float(max(run.track['y'].max(), 1.0))))
+    return save_track_figure(path, layout, panels, title=title, v_safe=run.v_safe)
+
+
+def _strategy_section(run: Run) -> str:
+    """summary.md's strategy outcomes: per outcome the strategies, share and mean length."""
+    outcomes = strategy_outcomes(run)
+    total = sum(c for c, _ in outcomes.values())
+    if not total:
+        return ''
+    rows = [[o.replace('_', ' '), str(c), f'{c / total:.3f}',
+             _fmt(t / c if c else math.nan, 1)] for o, (c, t) in outcomes.items()]
+    ticks = sum(t for _, t in outcomes.values())
+    rows.append(['all', str(total), '1.000', _fmt(ticks / total, 1)])
+    return _section('Strategy outcomes (tactician)', _markdown_table(
+        ['Ended at', 'Strategies', 'Share', 'Mean length [ticks]'], rows),
+        f'Strategies per episode: {total / run.n_episodes:.1f}. {STRATEGY_NOTE}')
+
+
+STRATEGY_NOTE = ('subgoal: stationary near the wall ahead; subgoal bounce: the same, in an '
+                 'interval with a bounce; step cap: the strategy\'s tick cap; episode end: '
+                 'the goal or the episode\'s step cap came first.')
+
+
 def _meta_line(run: Run) -> str:
     keys = ('preset', 'seed', 'episodes', 'mode', 'world')
     parts = [f'{k}: {run.meta[k]}' for k in keys if k in run.meta]
@@ -492,20 +655,22 @@ def _meta_line(run: Run) -> str:
 def summary_markdown(run: Run, figures: Sequence[str] = ()) -> str:
     """summary.md of one run: the Table 2 measures (beside the paper's when the preset maps)."""
     values, name = summarise(run), setting_name(run.meta)
-    published = paper.paper_values(name)
+    published = published_values(name)
     header = ['Measure', 'This run']
     if published:
         header.append(f'Paper: {paper.label(name)} ({paper.paper_source(name)}, mean of trials)')
     rows = []
     for m in MEASURES:
         row = [m.label, _fmt(values[m.key], m.digits, m.integer)]
-        rows.append(row + ([_fmt_paper(published.get(m.key))] if published else []))
+        rows.append(row + ([_fmt_paper(published.get(m.key), m.key)] if published else []))
     problems = consistency(run)
     blocks = [
         f'# Run report: {run.path.name}',
         _meta_line(run) + f' · episodes in episodes.csv: {run.n_episodes}, goal reached in '
         f'{int(run.episodes["reached_goal"].sum())}',
-        _section('Measures (paper Table 2)', _markdown_table(header, rows)),
+        _section('Measures (paper Table 2)', _markdown_table(header, rows),
+                 IMPLIED_NOTE if published else ''),
+        _strategy_section(run),
         _section('Definitions', DEFINITIONS),
         _section('Consistency of the run folder',
                  '\n'.join(f'- {p}' for p in problems) or 'All files agree.'),
@@ -520,8 +685,10 @@ def write_run_report(run_dir: PathLike, out_dir: Optional[PathLike] = None) -> L
     out = Path(out_dir) if out_dir is not None else run.path
     out.mkdir(parents=True, exist_ok=True)
     title = f'{run.path.name} ({run.meta.get("preset", "run")})'
-    figures = [save_figure(out / name, panels, title=title, ncols=len(panels))
-               for name, panels in run_panels(run).items()]
+    track = write_track_figure(run, out / 'track.png', title=f'{title}: the track')
+    figures = [track] if track else []
+    figures += [save_figure(out / name, panels, title=title, ncols=len(panels))
+                for name, panels in run_panels(run).items()]
     summary = out / 'summary.md'
     summary.write_text(summary_markdown(run, [f.name for f in figures]))
     return [summary, *figures]
@@ -559,7 +726,8 @@ class SettingResult:
 def setting_result(name: str, runs: Sequence[Run]) -> SettingResult:
     """Aggregate the trials of one setting."""
     summaries = [summarise(r) for r in runs]
-    per_trial = {m.key: np.array([s[m.key] for s in summaries]) for m in MEASURES}
+    per_trial = {m.key: np.array([s[m.key] for s in summaries])
+                 for m in MEASURES + STRATEGY_MEASURES}
     return SettingResult(name, tuple(runs), per_trial,
                          {k: mean_ci(v) for k, v in per_trial.items()})
 
@@ -854,6 +1022,12 @@ def experiment_figures(results: Results, out: Path) -> List[Path]:
     paths = [save_figure(out / f'fig_{name}.png', setting_panels(r), ncols=2,
                          title=f'{r.label}: performance over {len(r.runs)} run(s)')
              for name, r in results.items()]
+    for name, r in results.items():  # the track of the trial with the fewest collisions
+        track = write_track_figure(r.best, out / f'fig_track_{name.replace("/", "_")}.png',
+                                   title=f'{r.label}: the track of {r.best.path.name} (fewest '
+                                         f'collisions)')
+        if track:
+            paths.append(track)
     agents = [r for n in ('random', 'flat', 'hrl', 'shrl') if (r := _find(results, n))]
     if len(agents) > 1:
         paths.append(save_figure(out / 'fig_compare.png', _compare_panels(agents), ncols=2,
@@ -890,10 +1064,11 @@ def _settings_table(results: Sequence[SettingResult], keys: Sequence[str],
         header += ['(paper)'] if with_paper else []
     rows = []
     for r in results:
-        published = paper.paper_values(r.name)
+        published = published_values(r.name)
         row = [r.label, str(len(r.runs))] + (first(r) if first else [])
         for key in keys:
-            row += [_ours(r, key)] + ([_fmt_paper(published.get(key))] if with_paper else [])
+            row += [_ours(r, key)] + ([_fmt_paper(published.get(key), key)] if with_paper
+                                      else [])
         rows.append(row)
     return _markdown_table(header, rows)
 
@@ -902,8 +1077,9 @@ def _table2_section(results: Results) -> str:
     agents = [r for n in ('random', 'flat', 'hrl', 'shrl') if (r := _find(results, n))]
     if not agents:
         return ''
-    keys = ('return', 'collisions', 'fast_collisions', 'ratio', 'actions', 'convergence')
-    lines = []
+    keys = ('return', 'collisions', 'fast_collisions', 'ratio', 'actions', 'convergence',
+            'collisions_per_action', 'fast_per_action')
+    lines = [_implied_line(agents)]
     for name, published in (('flat', paper.TABLE2['flat'].best), ('row8', paper.ROW8_BEST)):
         r = _find(results, name)
         if r:
@@ -922,13 +1098,38 @@ def _table3_section(results: Results) -> str:
     rows = _rows(results)
     if not rows:
         return ''
-    keys = ('collisions', 'fast_collisions', 'return', 'interjections')
+    keys = ('collisions', 'fast_collisions', 'return', 'interjections',
+            'collisions_per_action', 'fast_per_action', 'interjections_per_action')
     conditions = {id(r): [paper.TABLE3[k].conditions] for k, r in rows.items()}
     table = _settings_table(list(rows.values()), keys, first=lambda r: conditions[id(r)])
     extra = _settings_table(list(rows.values()), ('ratio', 'pooled_share', 'actions',
                                                   'convergence'), with_paper=False)
     return _section('Table 3: judge initial conditions (paper Section V.F)', table,
-                    'Further measures (no paper numbers):', extra)
+                    _implied_line(list(rows.values())), 'Further measures (no paper numbers):',
+                    extra)
+
+
+def _implied_line(results: Sequence[SettingResult]) -> str:
+    """The note on the paper's implied rates, with the figures behind them per setting."""
+    parts = []
+    for r in results:
+        implied = paper.implied_rates(r.name)
+        if implied:
+            parts.append(f'{r.label} {implied["collisions_per_episode"]:.2f} collisions per '
+                         f'episode over {implied["actions"]:.1f} actions')
+    return f'{IMPLIED_NOTE} Paper: {"; ".join(parts)}.' if parts else ''
+
+
+def _strategies_section(results: Results) -> str:
+    present = [r for r in results.values()
+               if np.any(np.isfinite(r.per_trial['strategies_per_episode']))]
+    if not present:
+        return ''
+    return _section('Strategy outcomes (tactician; no paper numbers)',
+                    'How the strategies ended, as shares of all strategies of a trial, and '
+                    'their mean length in ticks (mean ± 95 % CI over trials). ' + STRATEGY_NOTE,
+                    _settings_table(present, [m.key for m in STRATEGY_MEASURES],
+                                    with_paper=False))
 
 
 def _battery_section(results: Results) -> str:
@@ -984,6 +1185,7 @@ def report_markdown(results: Results, study: str, exp_dir: Path, figures: Sequen
         _table2_section(results),
         _table3_section(results),
         _battery_section(results),
+        _strategies_section(results),
         _section('All measures per setting (mean ± 95 % CI over trials)',
                  _settings_table(list(results.values()), [m.key for m in MEASURES],
                                  with_paper=False)),
