@@ -2,7 +2,8 @@
 
 The graph runs as real processes over DDS (loopback, a domain of this test's own); the
 in-process run uses the same agent, judge and env classes without DDS. episodes.csv,
-collisions.csv and judge.csv must be byte-identical.
+collisions.csv, judge.csv, strategies.csv and track.csv must be byte-identical, and so must
+`aj report` of the graph run's bag.
 """
 
 import filecmp
@@ -13,6 +14,8 @@ import sys
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+#: The run-folder files a graph run, its in-process twin and its bag's report share.
+FILES = ('episodes.csv', 'collisions.csv', 'judge.csv', 'strategies.csv', 'track.csv')
 
 
 def aj(*args, timeout=600):
@@ -31,7 +34,7 @@ def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
     batch = aj('experiment', preset, *common, '--trials', '1', '--workers', '1',
                '--out', str(tmp_path / 'batch'))
     assert batch.returncode == 0, batch.stdout + batch.stderr
-    for name in ('episodes.csv', 'collisions.csv', 'judge.csv'):
+    for name in FILES:
         a, b = tmp_path / 'graph' / name, tmp_path / 'batch' / 'trial_1' / name
         assert filecmp.cmp(a, b, shallow=False), f'{name} differs:\n{a.read_text()}\n' \
                                                  f'---\n{b.read_text()}'
@@ -46,5 +49,14 @@ def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
     # the bag of the graph run reports the same episodes
     report = aj('report', str(tmp_path / 'graph' / 'bag'), '--out', str(tmp_path / 'from_bag'))
     assert report.returncode == 0, report.stdout + report.stderr
-    assert filecmp.cmp(tmp_path / 'graph' / 'episodes.csv',
-                       tmp_path / 'from_bag' / 'episodes.csv', shallow=False)
+    for name in FILES:  # the track from the bag's odom, the strategies from its statuses
+        assert filecmp.cmp(tmp_path / 'graph' / name, tmp_path / 'from_bag' / name,
+                           shallow=False), name
+    if preset != 'flat':
+        assert len((tmp_path / 'graph' / 'strategies.csv').read_text().splitlines()) > 3
+    track = (tmp_path / 'graph' / 'track.csv').read_text().splitlines()
+    assert len(track) > 1 + 2 * 3
+    # the bag's report draws the same map as the run: its world markers are the world
+    from aj_bringup.report import load_run, run_map
+    assert run_map(load_run(tmp_path / 'from_bag')) == run_map(load_run(tmp_path / 'graph'))
+    assert (tmp_path / 'from_bag' / 'track.png').stat().st_size > 20000
