@@ -60,7 +60,8 @@ class DaskBackend:
         if match:
             self.cluster = LocalCluster(n_workers=int(match.group(1)), threads_per_worker=1,
                                         processes=True, host='127.0.0.1',
-                                        dashboard_address=None, worker_dashboard_address=None)
+                                        dashboard_address=None, worker_dashboard_address=None,
+                                        scheduler_kwargs={'dashboard': False})
             address = self.cluster.scheduler_address
         else:
             address = cluster
