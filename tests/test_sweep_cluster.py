@@ -166,6 +166,21 @@ def test_killed_client_resumes_without_redoing(cluster, reference, tmp_path):
     same_runs(reference[2000], out)
 
 
+def test_experiment_on_the_cluster_equals_local(cluster, tmp_path):
+    """`aj experiment --cluster` goes through the same backend: the same trial files."""
+    from aj_bringup.experiment import run_experiment
+    common = dict(episodes=2, trials=2, seed=5, max_steps=200, world=str(
+        Path(__file__).resolve().parents[1] / 'ros2_ws/src/aj_sim/config/worlds/hall.yaml'),
+        report=False, quiet=True)
+    assert run_experiment('shrl', workers=1, out=str(tmp_path / 'local'), **common) == 0
+    assert run_experiment('shrl', cluster=cluster.address, out=str(tmp_path / 'dask'),
+                          **common) == 0
+    for k in (1, 2):
+        for name in FILES:
+            assert filecmp.cmp(tmp_path / 'local' / f'trial_{k}' / name,
+                               tmp_path / 'dask' / f'trial_{k}' / name, shallow=False)
+
+
 def test_worker_killed_mid_sweep(cluster, reference, tmp_path):
     """Run last: it kills a worker (and starts a new one for the module's teardown)."""
     out = tmp_path / 'killed'
