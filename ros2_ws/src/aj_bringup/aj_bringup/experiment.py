@@ -194,8 +194,9 @@ class Progress:
     """A one-line progress bar on stderr: trials done (and failed, if any), steps/s, time
     left."""
 
-    def __init__(self, total: int, done: int, workers: int, stream=sys.stderr):
-        self.total, self.done, self.workers, self.stream = total, done, workers, stream
+    def __init__(self, total: int, done: int, workers: int, stream=None):
+        self.total, self.done, self.workers = total, done, workers
+        self.stream = sys.stderr if stream is None else stream
         self.start = time.monotonic()
         self.finished_now = 0
         self.steps = 0

@@ -153,7 +153,8 @@ def _child_env() -> dict:
 class Runner:
     """The runner node: counts the run, prints progress, watches the processes."""
 
-    def __init__(self, spec: RunSpec, group: NodeGroup, out=sys.stdout):
+    def __init__(self, spec: RunSpec, group: NodeGroup, out=None):
+        out = sys.stdout if out is None else out
         import rclpy
         from rclpy.context import Context
         from aj_msgs.msg import JudgeVerdict, StepEvent
@@ -305,8 +306,9 @@ class Runner:
 
 
 def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
-              respawn: bool = False, report: bool = True, stream=sys.stdout) -> int:
+              respawn: bool = False, report: bool = True, stream=None) -> int:
     """Run the graph of `spec` until its episodes are done; return the exit status."""
+    stream = sys.stdout if stream is None else stream
     spec.validate()
     name = f'{stamp()}_{spec.preset}'
     run_dir = out or os.path.join('runs', name)

@@ -78,7 +78,8 @@ def world_map(markers) -> dict:
                                                  (start[1] + start[3]) / 2]}
 
 
-def report_bag(bag: str, out: str | None = None, stream=sys.stdout) -> list:
+def report_bag(bag: str, out: str | None = None, stream=None) -> list:
+    stream = sys.stdout if stream is None else stream
     bag = os.path.normpath(bag)
     out = out or bag + '_report'
     metrics = bag_metrics(bag)
@@ -91,8 +92,9 @@ def report_bag(bag: str, out: str | None = None, stream=sys.stdout) -> list:
     return paths + report_run(out, stream=stream)
 
 
-def report_run(run_dir: str, out: str | None = None, stream=sys.stdout) -> list:
+def report_run(run_dir: str, out: str | None = None, stream=None) -> list:
     """Write summary.md and the figures of one run folder; print the summary."""
+    stream = sys.stdout if stream is None else stream
     from aj_bringup.report import write_run_report
     paths = write_run_report(run_dir, out)
     summary = [p for p in paths if str(p).endswith('summary.md')]
@@ -102,10 +104,11 @@ def report_run(run_dir: str, out: str | None = None, stream=sys.stdout) -> list:
     return [str(p) for p in paths]
 
 
-def report_experiment(exp_dir: str, target: str | None = None, stream=sys.stdout,
+def report_experiment(exp_dir: str, target: str | None = None, stream=None,
                       out: str | None = None) -> list:
     """Write REPORT.md and the figures of an experiment folder (a preset or a study) into the
     folder itself, or into ``out`` (for ``all``: ``out/<study>/`` and ``out/REPORT.md``)."""
+    stream = sys.stdout if stream is None else stream
     from aj_bringup.report import findings, write_experiment_report
     if target is None:
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
@@ -166,8 +169,9 @@ def setting_notes() -> str:
         return f.read()
 
 
-def report_path(path: str, out: str | None = None, stream=sys.stdout) -> int:
+def report_path(path: str, out: str | None = None, stream=None) -> int:
     """Dispatch `aj report PATH` on what PATH is."""
+    stream = sys.stdout if stream is None else stream
     from aj_bringup.sweep_report import is_sweep, write_sweep_report
     if is_sweep(path):
         paths = write_sweep_report(path, out)

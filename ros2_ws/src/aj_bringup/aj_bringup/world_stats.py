@@ -161,10 +161,11 @@ def format_stats(stats: WorldStats) -> str:
 
 def run_world_stats(world: str, trials: int = 10, episodes: int = 150, seed: int = 1,
                     max_steps: int | None = None, workers: int | None = None,
-                    as_json: bool = False, out: str | None = None, stream=sys.stdout,
+                    as_json: bool = False, out: str | None = None, stream=None,
                     sim_config: str | None = None) -> int:
     """The command: print the table (or the JSON with `as_json`), write the JSON to `out` if
     given; return the exit status."""
+    stream = sys.stdout if stream is None else stream
     if out is not None:
         folder = os.path.dirname(os.path.abspath(out))
         if not os.path.isdir(folder):
