@@ -27,6 +27,27 @@ def aj(*args, timeout=180, env=None) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout, env=env)
 
 
+def graph_equals_batch(tmp_path: Path, flag: str, path: str, compared: str) -> None:
+    """A lockstep shrl graph run with the settings file `path` (`flag` is --agent-config or
+    --sim-config) writes the same run files as its in-process twin, and `compared` differs from
+    a run without the file (so the settings really reach the run)."""
+    import filecmp
+    common = ['--episodes', '2', '--seed', '4', '--max-steps', '300', flag, path]
+    run = aj('run', 'shrl', *common, '--out', tmp_path / 'graph', '--no-record', timeout=600)
+    assert run.returncode == 0, run.stdout + run.stderr
+    batch = aj('experiment', 'shrl', *common, '--trials', '1', '--workers', '1',
+               '--out', tmp_path / 'batch', timeout=600)
+    assert batch.returncode == 0, batch.stdout + batch.stderr
+    for name in ('episodes.csv', 'collisions.csv', 'judge.csv'):
+        a, b = tmp_path / 'graph' / name, tmp_path / 'batch' / 'trial_1' / name
+        assert filecmp.cmp(a, b, shallow=False), f'{name} differs'
+    default = aj('experiment', 'shrl', *common[:-2], '--trials', '1', '--workers', '1',
+                 '--out', tmp_path / 'default', timeout=600)
+    assert default.returncode == 0, default.stdout + default.stderr
+    assert (tmp_path / 'default' / 'trial_1' / compared).read_text() != \
+        (tmp_path / 'graph' / compared).read_text()
+
+
 def child_env(**extra) -> dict:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     env.update({k: str(v) for k, v in extra.items()})

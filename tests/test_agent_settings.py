@@ -5,7 +5,6 @@ run with it (the nodes read the file through params.yaml), and differs from a ru
 defaults (the settings really reach the learners). Bad files are one `error:` line, status 2.
 """
 
-import filecmp
 import os
 import subprocess
 import sys
@@ -15,6 +14,7 @@ import pytest
 from aj_bringup import graph
 from aj_bringup.batch import run_batch
 from aj_bringup.presets import RunSpec
+from graphkit import graph_equals_batch
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, 'ros2_ws', 'src', 'aj_agent', 'config')
@@ -38,7 +38,7 @@ def test_params_file_carries_the_settings_to_each_node():
     default = graph.graph_params(RunSpec(preset='shrl'), None, 4)
     assert 'frame' not in default[f'{graph.NAMESPACE}/tactician']['ros__parameters']
     assert RunSpec(preset='shrl', agent_config=LITERAL).meta()['agent_config']['flat'] == \
-        {'q_init': 0.0}
+        {'q_init': 0.0, 'gamma': 0.95}
 
 
 def test_in_process_runs_follow_the_settings():
@@ -52,21 +52,7 @@ def test_in_process_runs_follow_the_settings():
 
 @pytest.mark.graph
 def test_lockstep_graph_with_a_settings_file_equals_in_process(tmp_path, ros_domain):
-    common = ['--episodes', '2', '--seed', '4', '--max-steps', '300',
-              '--agent-config', LITERAL]
-    run = aj('run', 'shrl', *common, '--out', str(tmp_path / 'graph'), '--no-record')
-    assert run.returncode == 0, run.stdout + run.stderr
-    batch = aj('experiment', 'shrl', *common, '--trials', '1', '--workers', '1',
-               '--out', str(tmp_path / 'batch'))
-    assert batch.returncode == 0, batch.stdout + batch.stderr
-    for name in ('episodes.csv', 'collisions.csv', 'judge.csv'):
-        a, b = tmp_path / 'graph' / name, tmp_path / 'batch' / 'trial_1' / name
-        assert filecmp.cmp(a, b, shallow=False), f'{name} differs'
-    default = aj('experiment', 'shrl', *common[:-2], '--trials', '1', '--workers', '1',
-                 '--out', str(tmp_path / 'default'))
-    assert default.returncode == 0, default.stdout + default.stderr
-    assert (tmp_path / 'default' / 'trial_1' / 'episodes.csv').read_text() != \
-        (tmp_path / 'graph' / 'episodes.csv').read_text()
+    graph_equals_batch(tmp_path, '--agent-config', LITERAL, 'episodes.csv')
 
 
 @pytest.mark.parametrize('command', ['run', 'experiment'])
@@ -89,5 +75,6 @@ def test_experiment_report_lists_the_settings_it_ran_with(tmp_path):
                           agent_config=LITERAL, out=str(out), quiet=True) == 0
     report = (out / 'REPORT.md').read_text()
     assert 'Agent settings of this experiment' in report
-    assert 'tactician: frame world, q_init 0.0, stationary_along False' in report
+    assert ('tactician: bounce_subgoal True, frame world, q_init 0.0, stationary_along False'
+            in report)
     assert 'Step cap of this experiment:** 200' in report

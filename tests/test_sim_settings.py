@@ -6,7 +6,6 @@ run with the defaults (the keys really reach the integrator). run.json records t
 Bad files are one `error:` line, status 2.
 """
 
-import filecmp
 import json
 import os
 import subprocess
@@ -17,6 +16,7 @@ import pytest
 from aj_bringup import graph
 from aj_bringup.batch import make_env, run_batch
 from aj_bringup.presets import RunSpec
+from graphkit import graph_equals_batch
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PHYSICS = 'drag: 0.198\nrestitution: 0.3\ncontact_speed: 0.1\n'
@@ -61,20 +61,7 @@ def test_in_process_runs_follow_the_keys(physics):
 @pytest.mark.graph
 def test_lockstep_graph_with_a_sim_settings_file_equals_in_process(tmp_path, ros_domain,
                                                                   physics):
-    common = ['--episodes', '2', '--seed', '4', '--max-steps', '300', '--sim-config', physics]
-    run = aj('run', 'shrl', *common, '--out', str(tmp_path / 'graph'), '--no-record')
-    assert run.returncode == 0, run.stdout + run.stderr
-    batch = aj('experiment', 'shrl', *common, '--trials', '1', '--workers', '1',
-               '--out', str(tmp_path / 'batch'))
-    assert batch.returncode == 0, batch.stdout + batch.stderr
-    for name in ('episodes.csv', 'collisions.csv', 'judge.csv'):
-        a, b = tmp_path / 'graph' / name, tmp_path / 'batch' / 'trial_1' / name
-        assert filecmp.cmp(a, b, shallow=False), f'{name} differs'
-    default = aj('experiment', 'shrl', *common[:-2], '--trials', '1', '--workers', '1',
-                 '--out', str(tmp_path / 'default'))
-    assert default.returncode == 0, default.stdout + default.stderr
-    assert (tmp_path / 'default' / 'trial_1' / 'collisions.csv').read_text() != \
-        (tmp_path / 'graph' / 'collisions.csv').read_text()
+    graph_equals_batch(tmp_path, '--sim-config', physics, 'collisions.csv')
     for meta in (tmp_path / 'graph' / 'run.json', tmp_path / 'batch' / 'trial_1' / 'run.json'):
         assert json.loads(meta.read_text())['sim_config'] == \
             {'drag': 0.198, 'restitution': 0.3, 'contact_speed': 0.1}
