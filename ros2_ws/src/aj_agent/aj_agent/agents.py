@@ -32,8 +32,10 @@ Design choices the paper leaves open (values are the defaults of the config data
   the +20 lets the subgoal stand out from the -1/(1 - gamma) floor. Measured in a 4 x 12 m
   shuttle after 2000 strategies: subgoal reached in 82 % of strategies with exploration, 100 %
   and 0.02 bounces per strategy greedy (without the pseudo-reward: 44 %). Tables start at
-  ``q_init`` -30 (flat SARSA: -20), near -1/(1 - gamma): a learner then keeps to the actions it
-  has tried instead of trying every action of every state first (README, "Learning").
+  ``q_init`` (tactician -30, flat SARSA and strategist -100): pessimistic, so a learner keeps to
+  the actions it has tried instead of trying every action of every state first. A bounce
+  never ends a strategy at its subgoal (``bounce_subgoal``: a rebound is not stationary). The
+  values are measured choices (README, design notes, "Hierarchy" and "Learning").
 * **Recharge strategy** (option RECHARGE = 4): a fixed policy (:func:`recharge_action`) that
   flies to the recharge point along the recharge vector: a per-axis target speed toward the
   point (``recharge_gain`` * distance, at most ``recharge_speed``), thrust on the axis whose
@@ -42,7 +44,7 @@ Design choices the paper leaves open (values are the defaults of the config data
   instead. It ends when the battery is full (>= ``full_battery`` = 99 %, REASON_SUBGOAL), at
   ``recharge_cap`` (300) ticks, or at the episode end. No learning.
 * **Strategist.** SMDP SARSA over the strategies Up/Right/Down/Left (Algorithm 2, lines 10-12),
-  alpha 0.2, gamma 0.99 per tick. State: coarse, long range bins (1.5, 4, 8 m) plus the previous
+  alpha 0.3, gamma 0.99 per tick. State: coarse, long range bins (1.5, 4, 8 m) plus the previous
   strategy (:class:`aj_agent.discretise.StrategistDiscretiser`): strategies end at a wall, so
   velocity is uninformative at its decision points, while the long ranges fingerprint the place
   in the building and the previous strategy tells which wall the UAV leans on. Optionally
@@ -180,8 +182,8 @@ class FlatConfig:
     """Flat SARSA agent (Section V.B)."""
 
     #: SARSA hyper-parameters (Table 1: epsilon 0.05).
-    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.95,
-                                                                   q_init=-20.0))
+    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.99,
+                                                                   q_init=-100.0))
     #: Range bin edges Critical|Close|Far [m].
     range_thresholds: Tuple[float, ...] = (1.0, 2.5)
     #: Velocity magnitude edges still|slow|fast per axis [m/s].
@@ -211,7 +213,7 @@ class TacticianConfig:
     stationary_along: bool = True
     #: Whether an interval with a bounce can end a strategy at its subgoal (false: a rebound
     #: off the wall is not "stationary near a wall", the strategy goes on) [-].
-    bounce_subgoal: bool = True
+    bounce_subgoal: bool = False
     #: State frame of the strategy tables: 'world' (4 ranges, vx, vy) or 'strategy' (ranges
     #: ahead / right / left, velocity along / across the strategy) [-].
     frame: str = 'strategy'
@@ -255,7 +257,8 @@ class StrategistConfig:
     """Strategist: SMDP SARSA over the four direction strategies."""
 
     #: SARSA hyper-parameters (gamma per primitive tick; shared with the root).
-    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.99))
+    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.3, gamma=0.99,
+                                                                   q_init=-100.0))
     #: Coarse range bin edges of the strategist's state [m].
     range_thresholds: Tuple[float, ...] = (1.5, 4.0, 8.0)
     #: Put the binned ranges in the state (false: landmark cell and previous strategy only).

@@ -1,0 +1,2 @@
+tactician: {bounce_subgoal: false, subgoal_reward: 10.0}
+strategist: {q_init: -100.0}

@@ -1,0 +1,1 @@
+flat: {gamma: 0.99, q_init: -100.0}

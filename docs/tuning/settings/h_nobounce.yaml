@@ -1,0 +1,1 @@
+tactician: {bounce_subgoal: false}

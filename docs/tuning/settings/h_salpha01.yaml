@@ -1,0 +1,1 @@
+strategist: {alpha: 0.1}

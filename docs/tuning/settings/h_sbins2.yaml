@@ -1,0 +1,1 @@
+strategist: {range_thresholds: [1.0, 2.5]}

@@ -1,0 +1,1 @@
+strategist: {q_init: -50.0}

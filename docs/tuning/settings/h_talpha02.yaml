@@ -1,0 +1,1 @@
+tactician: {alpha: 0.2}

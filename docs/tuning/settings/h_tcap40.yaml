@@ -1,0 +1,1 @@
+tactician: {step_cap: 40}

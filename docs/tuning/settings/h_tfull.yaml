@@ -1,0 +1,1 @@
+tactician: {stationary_along: false}

@@ -1,0 +1,1 @@
+tactician: {q_init: -15.0}

@@ -1,0 +1,1 @@
+tactician: {subgoal_reward: 10.0}

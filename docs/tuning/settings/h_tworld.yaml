@@ -1,0 +1,1 @@
+tactician: {frame: world}

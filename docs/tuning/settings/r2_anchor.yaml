@@ -1,0 +1,2 @@
+tactician: {bounce_subgoal: false}
+strategist: {q_init: -100.0, alpha: 0.3}

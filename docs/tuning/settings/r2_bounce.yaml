@@ -1,0 +1,1 @@
+strategist: {q_init: -100.0, alpha: 0.3}
