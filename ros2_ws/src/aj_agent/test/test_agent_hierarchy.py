@@ -60,10 +60,10 @@ def test_a_bounce_ends_no_strategy_at_its_subgoal_unless_bounce_subgoal():
     with bounce_subgoal false: the strategy goes on, and ends at the next quiet interval."""
     rebound = Obs((0.4, 5, 5, 5), (0.0, -0.2))  # Critical above, moving away slowly
     bounced = Step(1, reward=-10, collision=True, collisions=1)
-    t = tactician()
+    t = tactician(bounce_subgoal=True)
     started(t, UP)
     assert t.observe(1, 0, rebound, bounced).reason == REASON_SUBGOAL  # the old rule
-    t = tactician(bounce_subgoal=False)
+    t = tactician()  # the default
     started(t, UP)
     assert t.observe(1, 0, rebound, bounced) is None
     t.propose(rebound, 1, 0)
