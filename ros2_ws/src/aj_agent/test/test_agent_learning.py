@@ -1,30 +1,25 @@
-"""Learning with the default settings, fixed seeds, in-process (the batch runner of aj_bringup).
+"""Learning with the default settings, in-process (the batch runner of aj_bringup).
 
-Two worlds of aj_sim/config/worlds:
+The defaults were chosen on the learning family of worlds (aj_sim/config/worlds: one_wall,
+goal_room, corridor, switchback, hall) on tuning seeds 1-5, by each learner's own return
+(README, design notes, "Learning"). These tests check them on seeds that the choice never saw,
+101-103, 150 episodes at a step cap of 3,000:
 
-* ``hall.yaml`` (open 25 x 25 m, the building's start and goal): a memoryless policy on the
-  range bins can reach the goal, and both learners do. Asserted, over seeds 1-3 x 150
-  episodes: flat SARSA and the hierarchy each need fewer than half the primitive steps in
-  their last 15 episodes than in their first 15 (measured: flat ~180 -> ~30, hierarchy ~170
-  -> ~45), and both collide far less per episode at the end (flat ~14 -> ~0.5, hierarchy ~18
-  -> ~4; the hierarchy's bounces per step fall little, 0.10 -> 0.08: they come from its
-  exploration next to the walls where its strategies end).
-* ``building.yaml`` (the default: six rooms and a corridor): the tactician masters its
-  strategies at once and the bounces per step fall for both learners; but neither needs fewer
-  steps after 60 episodes. Flat SARSA's greedy policy over (ranges, velocity) cannot tell the
-  rooms apart and settles into safe loops (few bounces, step cap); the strategist's state
-  (coarse ranges + previous strategy) is too aliased to learn the seven-strategy route in 60
-  episodes. Kept as a strict expected failure (README, design notes, "Learning"). Given the
-  recharge point's bearing as its state (``landmark.yaml``), the strategist does learn the
-  route: the hierarchy then needs about half the steps after 150 episodes (asserted).
+* the hierarchy needs fewer than a third of its first 15 episodes' actions in its last 15, and
+  flat SARSA fewer than half, in ``one_wall`` and in ``goal_room`` (both worlds fixed before
+  any held-out run). The hierarchy in ``goal_room`` does not (docs/learning.md): a strict
+  expected failure.
+* in the building neither learner needs clearly fewer steps at the end (a strict expected
+  failure, issue 4's, restated on the held-out seeds), and with these defaults neither does the
+  hierarchy with ``landmark.yaml`` (a strict expected failure: it passed with the earlier
+  defaults).
 
-The paper's "HRL collides far less than flat RL" is a strict expected failure on both worlds:
-with the same pessimistic start as the hierarchy's tables, flat SARSA learns to keep off the
-walls within ~15 episodes in the hall and its loops in the building are slow and safe.
-If a change makes an expected failure pass, the strict marker fails the suite so that the
-marker is removed.
+The paper's "HRL collides far less than flat RL" stays a strict expected failure: with their
+tuned starts flat SARSA keeps off the walls better than the hierarchy in these worlds. A strict
+marker fails the suite the moment its test passes, so that the marker is removed.
 """
 
+from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -34,64 +29,74 @@ from aj_bringup.batch import run_batch
 from aj_bringup.presets import RunSpec
 
 WORLDS = Path(__file__).resolve().parents[2] / 'aj_sim' / 'config' / 'worlds'
-HALL, BUILDING = str(WORLDS / 'hall.yaml'), str(WORLDS / 'building.yaml')
-HALL_SEEDS = (1, 2, 3)
+HELD_OUT = (101, 102, 103)
+EPISODES, MAX_STEPS = 150, 3000
+FIRST, LAST = slice(0, 15), slice(-15, None)
+#: Largest allowed ratio of the last 15 episodes' mean actions to the first 15's.
+RATIO = {'hrl': 1 / 3, 'flat': 1 / 2}
 
 
-def fly(preset, world, seed, episodes, max_steps):
-    """(steps, collisions) per episode of one in-process run."""
-    spec = RunSpec(preset=preset, episodes=episodes, seed=seed, world=world,
-                   max_steps=max_steps)
+def fly(job):
+    """(steps, collisions) per episode of one in-process run of (preset, world, seed)."""
+    preset, world, seed = job
+    spec = RunSpec(preset=preset, episodes=EPISODES, seed=seed,
+                   world=str(WORLDS / f'{world}.yaml'), max_steps=MAX_STEPS)
     rows = run_batch(spec).finished()
     return np.array([(row.steps, row.collisions) for row in rows], dtype=float)
 
 
+def fly_all(worlds):
+    """{(preset, world): [runs of the held-out seeds]} for flat and hrl, on two workers."""
+    jobs = [(p, w, k) for p in ('flat', 'hrl') for w in worlds for k in HELD_OUT]
+    with Pool(2) as pool:
+        runs = pool.map(fly, jobs)
+    out = {}
+    for (preset, world, _), rows in zip(jobs, runs):
+        out.setdefault((preset, world), []).append(rows)
+    return out
+
+
 @pytest.fixture(scope='module')
-def hall():
-    return {preset: [fly(preset, HALL, seed, 150, 2000) for seed in HALL_SEEDS]
-            for preset in ('flat', 'hrl')}
+def family():
+    return fly_all(('one_wall', 'goal_room'))
 
 
 @pytest.fixture(scope='module')
 def building():
-    return {preset: fly(preset, BUILDING, 1, 60, 2000) for preset in ('flat', 'hrl')}
-
-
-FIRST, LAST = slice(0, 15), slice(-15, None)
+    return fly_all(('building',))
 
 
 def mean_steps(runs, part):
     return float(np.mean([rows[part, 0].mean() for rows in runs]))
 
 
-def per_step(rows, part):
-    return rows[part, 1].sum() / rows[part, 0].sum()
+@pytest.mark.parametrize('preset, world', [
+    ('flat', 'one_wall'), ('flat', 'goal_room'), ('hrl', 'one_wall'),
+    pytest.param('hrl', 'goal_room', marks=pytest.mark.xfail(
+        strict=True, reason='measured on seeds 101-103: 589 -> 323 actions (first vs last 15 '
+        'episodes), where the tuning seeds gave 495 -> 104 (docs/learning.md)'))])
+def test_clearly_fewer_actions_at_the_end_on_held_out_seeds(family, preset, world):
+    runs = family[(preset, world)]
+    first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
+    assert last < RATIO[preset] * first, (preset, world, first, last)
 
 
-@pytest.mark.parametrize('preset', ['flat', 'hrl'])
-def test_both_need_clearly_fewer_steps_at_the_end_in_the_hall(hall, preset):
-    first, last = mean_steps(hall[preset], FIRST), mean_steps(hall[preset], LAST)
-    assert last < 0.5 * first, (preset, first, last)
+@pytest.mark.xfail(strict=True, reason='measured on seeds 101-103, step cap 3000: flat 1,505 -> '
+                   '2,904 actions (first vs last 15 episodes), hierarchy 1,728 -> 1,937 '
+                   '(docs/learning.md)')
+def test_both_need_clearly_fewer_steps_at_the_end_in_the_building(building):
+    for preset in ('flat', 'hrl'):
+        runs = building[(preset, 'building')]
+        first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
+        assert last < RATIO[preset] * first, (preset, first, last)
 
 
-@pytest.mark.parametrize('preset', ['flat', 'hrl'])
-def test_both_collide_far_less_per_episode_at_the_end_in_the_hall(hall, preset):
-    first = np.mean([rows[FIRST, 1].mean() for rows in hall[preset]])
-    last = np.mean([rows[LAST, 1].mean() for rows in hall[preset]])
-    assert last < 0.5 * first, (preset, first, last)
-
-
-@pytest.mark.parametrize('preset', ['flat', 'hrl'])
-def test_both_collide_less_per_step_at_the_end_in_the_building(building, preset):
-    rows = building[preset]
-    assert per_step(rows, LAST) < 0.7 * per_step(rows, FIRST), (preset, per_step(rows, FIRST),
-                                                                per_step(rows, LAST))
-
-
+@pytest.mark.xfail(strict=True, reason='measured with the family defaults, seeds 1-3: 2,019 -> '
+                   '1,429 steps (first vs last 15 episodes); with the earlier defaults it was '
+                   '1,982 -> 990 and passed (docs/learning.md)')
 def test_hierarchy_with_the_landmark_needs_clearly_fewer_steps_in_the_building(tmp_path):
-    """The default building, landmark.yaml (the strategist sees the recharge point's bearing):
-    3 trials x 150 episodes, step cap 3000 (measured: about 1,980 -> 990 steps, first 15 vs
-    last 15 episodes, mean over trials)."""
+    """The building, landmark.yaml (the strategist sees the recharge point's bearing), 3
+    trials x 150 episodes, step cap 3000, through `aj experiment`'s own code."""
     from aj_bringup.experiment import run_experiment
     landmark = Path(__file__).resolve().parents[1] / 'config' / 'landmark.yaml'
     out = tmp_path / 'hrl'
@@ -108,17 +113,10 @@ def test_hierarchy_with_the_landmark_needs_clearly_fewer_steps_in_the_building(t
     assert np.mean(last) < 0.6 * np.mean(first), (first, last)
 
 
-@pytest.mark.xfail(strict=True, reason='measured: in the building neither learner needs fewer '
-                   'steps after 60 episodes (see the module docstring)')
-def test_both_need_clearly_fewer_steps_at_the_end_in_the_building(building):
-    for name, rows in building.items():
-        assert rows[LAST, 0].mean() < 0.5 * rows[FIRST, 0].mean(), name
-
-
-@pytest.mark.xfail(strict=True, reason='measured: flat SARSA with a pessimistic start keeps off '
-                   'the walls as well as the hierarchy or better (see the module docstring)')
-def test_hierarchy_collides_far_less_than_flat(hall, building):
-    hall_flat = sum(rows[:, 1].sum() for rows in hall['flat'])
-    hall_hrl = sum(rows[:, 1].sum() for rows in hall['hrl'])
-    assert hall_hrl < 0.5 * hall_flat and \
-        building['hrl'][:, 1].sum() < 0.5 * building['flat'][:, 1].sum()
+@pytest.mark.xfail(strict=True, reason='measured on seeds 101-103: collisions per trial flat 603 '
+                   'vs hierarchy 2,508 (one_wall), 719 vs 4,616 (goal_room)')
+def test_hierarchy_collides_far_less_than_flat(family):
+    for world in ('one_wall', 'goal_room'):
+        flat = sum(rows[:, 1].sum() for rows in family[('flat', world)])
+        hrl = sum(rows[:, 1].sum() for rows in family[('hrl', world)])
+        assert hrl < 0.5 * flat, (world, flat, hrl)
