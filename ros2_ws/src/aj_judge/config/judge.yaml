@@ -8,7 +8,8 @@
     level: tactician
     preset: 1                 # Table 3 row 1: j0 0.95, phi 0.95, rho 1.5, lower bound 1e-3
     unsafe: collision         # a bounce during the interval makes the transition unsafe
-    backup: opposite_option   # thrust against the active strategy (brake / back off)
+    backup: brake             # thrust against the velocity; when nearly still, against the
+                              # active strategy (the default of every tactician judge)
     unsafe_after_backup: punish
     enabled: true
 /**/judge_strategist:
