@@ -1,4 +1,4 @@
-"""`aj bench [env|agents|graph]`: throughput figures, printed, never asserted.
+"""`aj bench [env|agents|graph|sweep]`: throughput figures, printed, never asserted.
 
 Every figure is measured `repeats` times and printed as min and median (these machines are
 noisy). Where a baseline exists it is measured in the same run and the ratio is printed:
@@ -7,6 +7,8 @@ noisy). Where a baseline exists it is measured in the same run and the ratio is 
 - agents: primitive steps per second per core of each preset in-process (one process = one core).
 - graph: lockstep command ticks per second of the node graph with the recorder on, and the ratio
   to the in-process runner on the same run (same preset, seed, episodes).
+- sweep: trials per minute of a small fixed sweep on the local pool and on a Dask LocalCluster
+  with as many workers, the ratio, and the scheduler's overhead per trial.
 """
 
 import io
@@ -122,13 +124,115 @@ def _print_cpu(cpus: list, rates: list) -> None:
         f'cores; wall {1e3 / statistics.median(rates):.2f} ms per tick', flush=True)
 
 
-def run_bench(what: str = 'all', repeats: int = 5) -> int:
+#: The fixed sweep of `aj bench sweep`: tiny trials (one point; `seeds` is the trial count).
+SWEEP_SPEC = """name: bench
+preset: shrl
+world: hall
+episodes: 3
+max_steps: 200
+seed: 1
+seeds: {trials}
+axes:
+  judge.tactician.phi: [0.95]
+"""
+SWEEP_WORKERS = 2
+
+
+def _empty(item):
+    """The empty task of `bench_sweep`: a round trip through a backend and nothing else."""
+    return item
+
+
+def _time_backend(cluster, tasks: list) -> dict:
+    """One sweep's trials through a backend made as `aj sweep` makes it (make_backend, then
+    map_unordered of sweep.attempt, then close), and a map of as many empty tasks through the
+    same backend object before it is closed. Seconds of each phase and the steps per trial;
+    RuntimeError if a trial failed."""
+    import time
+    from aj_bringup.backends import make_backend
+    from aj_bringup.sweep import attempt
+    t0 = time.perf_counter()
+    backend = make_backend(cluster, SWEEP_WORKERS)
+    try:
+        t1 = time.perf_counter()
+        steps = {}
+        for task, n, error in backend.map_unordered(attempt, tasks):
+            if error is not None:
+                raise RuntimeError(f'{backend.name}: trial {task.trial} failed: {error}')
+            steps[task.trial] = n
+        t2 = time.perf_counter()
+        if sorted(backend.map_unordered(_empty, list(range(len(tasks))))) != list(
+                range(len(tasks))):
+            raise RuntimeError(f'{backend.name}: the empty tasks did not all come back')
+        t3 = time.perf_counter()
+    finally:
+        backend.close()
+    t4 = time.perf_counter()
+    return {'start': t1 - t0, 'trials': t2 - t1, 'empty': t3 - t2, 'close': t4 - t3,
+            'sweep': (t1 - t0) + (t2 - t1) + (t4 - t3), 'steps': steps}
+
+
+def bench_sweep(repeats: int, trials: int = 16) -> dict:
+    """Trials per minute of SWEEP_SPEC on the local pool of SWEEP_WORKERS processes and on a
+    Dask LocalCluster of as many workers (`local:N`: 127.0.0.1, no dashboard), both in each
+    repeat (their order alternates), through the backends `aj sweep` uses.
+
+    A sweep's wall time runs from making the backend to closing it (the pool spawns its
+    processes in every map; the cluster starts once per sweep). The scheduler's overhead per
+    trial is printed two ways: the difference of the per-trial wall times (Dask's minus the
+    pool's, start and close included) and the time per task of a map of as many empty tasks
+    through the same backend object (the pool's includes spawning its processes). The two
+    backends must give every trial the same step count (RuntimeError if not)."""
+    from aj_bringup.sweep import load_sweep, plan_sweep
+    cluster = f'local:{SWEEP_WORKERS}'
+    runs = {None: [], cluster: []}
+    with tempfile.TemporaryDirectory(prefix='aj-bench-sweep-') as tmp:
+        path = os.path.join(tmp, 'bench.yaml')
+        with open(path, 'w') as f:
+            f.write(SWEEP_SPEC.format(trials=trials))
+        spec = load_sweep(path)
+        for k in range(repeats):
+            for which in ((None, cluster) if k % 2 == 0 else (cluster, None)):
+                out = os.path.join(tmp, f'run_{k + 1}_{"dask" if which else "pool"}')
+                runs[which].append(_time_backend(which, plan_sweep(spec, out)))
+            if runs[None][-1]['steps'] != runs[cluster][-1]['steps']:
+                raise RuntimeError(f'repeat {k + 1}: the pool and Dask gave other step counts')
+    pool, dask = runs[None], runs[cluster]
+    rate = {name: [trials * 60 / r['sweep'] for r in rs] for name, rs in
+            (('pool', pool), ('dask', dask))}
+    what = f'{trials} trials of shrl on hall, 3 episodes, step cap 200'
+    print(f'sweep   pool {SWEEP_WORKERS} local workers, trials/min: {_summary(rate["pool"])}  '
+          f'({repeats} sweeps of {what})', flush=True)
+    print(f'sweep   dask {cluster}, trials/min: {_summary(rate["dask"])}', flush=True)
+    ratios = [d / p for d, p in zip(rate['dask'], rate['pool'])]
+    print(f'ratio   dask / pool trials/min: min {min(ratios):.2f}  median '
+          f'{statistics.median(ratios):.2f}', flush=True)
+    for name, rs in (('pool', pool), ('dask', dask)):
+        print(f'phases  {name} seconds (median): ' + ', '.join(
+            f'{phase} {statistics.median(r[phase] for r in rs):.2f}'
+            for phase in ('start', 'trials', 'close')), flush=True)
+    diff = [(d['sweep'] - p['sweep']) * 1e3 / trials for d, p in zip(dask, pool)]
+    print(f'overhead dask - pool wall per trial (start and close included): {_ms(diff)}',
+          flush=True)
+    print(f'empty   {trials} empty tasks through the same backend, per task: pool '
+          f'{_ms([r["empty"] * 1e3 / trials for r in pool])} (its spawn included); dask '
+          f'{_ms([r["empty"] * 1e3 / trials for r in dask])}', flush=True)
+    return rate
+
+
+def _ms(values: list) -> str:
+    return f'min {min(values):.1f}  median {statistics.median(values):.1f} ms'
+
+
+def run_bench(what: str = 'all', repeats: int = 5, trials: int = 16) -> int:
     if what in ('all', 'env'):
         bench_env(repeats)
     if what in ('all', 'agents'):
         bench_agents(repeats)
     if what in ('all', 'graph'):
         bench_graph(min(repeats, 3))
+    if what in ('all', 'sweep'):
+        bench_sweep(repeats, trials)
     return 0
 
 

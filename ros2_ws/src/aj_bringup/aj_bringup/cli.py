@@ -10,7 +10,7 @@
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
     aj bag reindex BAG
-    aj bench [env|agents|graph]
+    aj bench [env|agents|graph|sweep] [--repeats N] [--trials T]
     aj world stats WORLD [--trials N] [--episodes E] [--seed S] [--max-steps M] [--workers W]
            [--sim-config FILE] [--json] [--out FILE]
 
@@ -187,8 +187,14 @@ def build_parser() -> argparse.ArgumentParser:
     reindex.add_argument('bag', type=_existing_path, metavar='BAG')
 
     bench = sub.add_parser('bench', help='print throughput figures (min and median)')
-    bench.add_argument('what', nargs='?', default='all', choices=('all', 'env', 'agents', 'graph'))
+    bench.add_argument('what', nargs='?', default='all',
+                       choices=('all', 'env', 'agents', 'graph', 'sweep'),
+                       help='env: env core and node; agents: in-process steps/s per preset; '
+                            'graph: lockstep ticks/s; sweep: trials/min of a small sweep on '
+                            'the local pool and on Dask local:2 (default: all)')
     bench.add_argument('--repeats', type=_positive_int, default=5)
+    bench.add_argument('--trials', type=_positive_int, default=16,
+                       help='trials of the sweep bench (default 16)')
 
     world = sub.add_parser('world', help='world tools')
     world_sub = world.add_subparsers(dest='world_command', metavar='COMMAND', parser_class=_Parser)
@@ -252,7 +258,7 @@ def _cmd_bag(args) -> int:
 
 def _cmd_bench(args) -> int:
     from aj_bringup.bench import run_bench
-    return run_bench(args.what, repeats=args.repeats)
+    return run_bench(args.what, repeats=args.repeats, trials=args.trials)
 
 
 def _cmd_world(args) -> int:
