@@ -41,11 +41,13 @@ def make_controller(spec: RunSpec):
                                        judges=make_judges(spec), battery=spec.battery_on)
 
 
-def run_batch(spec: RunSpec, progress=None) -> RunMetrics:
-    """Run `spec` in-process; `progress(row)` is called after each episode."""
+def run_batch(spec: RunSpec, progress=None, controller=None) -> RunMetrics:
+    """Run `spec` in-process; `progress(row)` is called after each episode. `controller`: the
+    actor to run (from `make_controller(spec)`, so the caller keeps what it learnt); None:
+    a new one."""
     spec.validate()
     env = make_env(spec)
-    controller = make_controller(spec)
+    controller = make_controller(spec) if controller is None else controller
     metrics = RunMetrics(v_safe=env.config.v_safe)
     for episode in range(spec.episodes):
         obs, info = env.reset(seed=spec.seed if episode == 0 else None)
@@ -75,9 +77,10 @@ def _strategy_end(metrics: RunMetrics, controller) -> None:
         metrics.on_status(termination)
 
 
-def timed_batch(spec: RunSpec):
-    """Run `spec` and return (metrics, primitive steps, wall seconds)."""
+def timed_batch(spec: RunSpec, controller=None):
+    """Run `spec` (with `controller` as in run_batch) and return (metrics, primitive steps,
+    wall seconds)."""
     start = time.perf_counter()
-    metrics = run_batch(spec)
+    metrics = run_batch(spec, controller=controller)
     seconds = time.perf_counter() - start
     return metrics, sum(row.steps for row in metrics.finished()), seconds

@@ -5,7 +5,7 @@
            [--agent-config FILE] [--sim-config FILE] [--out DIR]
     aj experiment STUDY|PRESET [--episodes N] [--trials T] [--seed S] [--workers W]
            [--judge-preset ROW] [--battery] [--agent-config FILE] [--sim-config FILE]
-           [--out DIR] [--cluster local:N|tcp://HOST:PORT]
+           [--out DIR] [--cluster local:N|tcp://HOST:PORT] [--save-tables]
     aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
@@ -165,6 +165,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help=SIM_CONFIG_HELP)
     exp.add_argument('--out', default=None)
     exp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
+    exp.add_argument('--save-tables', action='store_true',
+                     help='keep the final Q tables (q_<level>.npz) and judge tables of each '
+                          'trial (judge_<level>.json) in its folder')
 
     swp = sub.add_parser('sweep', help='run the trials of a sweep spec file, tabulate, plot')
     swp.add_argument('spec', type=_existing_file, metavar='SPEC.yaml')
@@ -232,7 +235,8 @@ def _cmd_experiment(args) -> int:
                           seed=args.seed, workers=args.workers, judge_row=args.judge_preset,
                           battery=args.battery, world=args.world, max_steps=args.max_steps,
                           agent_config=args.agent_config, sim_config=args.sim_config,
-                          out=args.out, cluster=args.cluster)
+                          out=args.out, cluster=args.cluster,
+                          save_tables=args.save_tables)
 
 
 def _cmd_sweep(args) -> int:

@@ -44,6 +44,7 @@ class Task:
     trial: int
     spec: RunSpec
     folder: str
+    save_tables: bool = False  # keep the final Q tables (and judge tables) in the folder
 
 
 def study_settings(study: str, base: RunSpec) -> list:
@@ -180,13 +181,39 @@ def write_whole(folder: str, write) -> None:
         shutil.rmtree(stale, ignore_errors=True)
 
 
+def save_tables(controller, folder: str) -> list:
+    """Write what `controller` learnt into `folder`: each learner's Q tables
+    (`q_<level>.npz`, aj_agent.agents.save_path; none for random) and each judge's probability
+    table (`judge_<level>.json`, aj_judge.judge.Judge.save). Return the file names written."""
+    before = set(os.listdir(folder))
+    if hasattr(controller, 'save'):
+        controller.save(folder)
+    for level, judge in sorted(getattr(controller, 'judges', {}).items()):
+        judge.judge.save(os.path.join(folder, judge_table_name(level)))
+    return sorted(set(os.listdir(folder)) - before)
+
+
+def judge_table_name(level: str) -> str:
+    """File name of a level judge's saved probability table inside a trial folder."""
+    return f'judge_{level}.json'
+
+
 def run_task(task: Task) -> tuple:
-    """Run one trial into its folder; return (task, primitive steps, wall seconds)."""
-    from aj_bringup.batch import timed_batch
-    metrics, steps, seconds = timed_batch(task.spec)
+    """Run one trial into its folder; return (task, primitive steps, wall seconds). With
+    `task.save_tables` the folder also gets the final tables (save_tables) and run.json lists
+    them under `tables`."""
+    from aj_bringup.batch import make_controller, timed_batch
+    controller = make_controller(task.spec)
+    metrics, steps, seconds = timed_batch(task.spec, controller=controller)
     meta = dict(task.spec.meta(), study=task.study, setting=task.setting, trial=task.trial,
                 runner='in-process', steps=steps, wall_seconds=round(seconds, 3))
-    write_whole(task.folder, lambda tmp: metrics.write(tmp, meta=meta))
+
+    def write(tmp):
+        if task.save_tables:
+            os.makedirs(tmp)
+            meta['tables'] = save_tables(controller, tmp)
+        metrics.write(tmp, meta=meta)
+    write_whole(task.folder, write)
     return task, steps, seconds
 
 
@@ -252,9 +279,12 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
                    world: str | None = None, max_steps: int | None = None,
                    agent_config: str | None = None, out: str | None = None,
                    report: bool = True, quiet: bool = False,
-                   sim_config: str | None = None, cluster: str | None = None) -> int:
+                   sim_config: str | None = None, cluster: str | None = None,
+                   save_tables: bool = False) -> int:
     """Run (or resume) an experiment and write its report; return the exit status. `cluster`:
-    where the trials run (aj_bringup.backends; None: `workers` local processes)."""
+    where the trials run (aj_bringup.backends; None: `workers` local processes).
+    `save_tables`: each trial run now keeps its final tables in its folder (run_task); trials
+    finished before are left as they are."""
     if target not in STUDIES and target not in PRESETS:
         raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
                          f'{", ".join(STUDIES)}; presets: {", ".join(PRESETS)}')
@@ -268,6 +298,8 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
         base.validate()
     out = out or default_out(target)
     tasks = plan(target, base, trials, os.path.abspath(out) if cluster else out)
+    if save_tables:
+        tasks = [dataclasses.replace(task, save_tables=True) for task in tasks]
     for task in tasks:
         if is_done(task):
             check_resumable(task)
