@@ -274,6 +274,13 @@ def default_out(target: str) -> str:
     return os.path.join('runs', f'{stamp}_experiment_{target}')
 
 
+def interrupted(kept: int, total: int, out: str) -> int:
+    """Say how many trials an interrupted run keeps and how to resume; the exit status (130)."""
+    print(f'interrupted: {kept}/{total} trials kept in {out}; run the same command again to '
+          f'resume', file=sys.stderr)
+    return 130
+
+
 def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int = 1,
                    workers: int | None = None, judge_row: int = 1, battery: bool = False,
                    world: str | None = None, max_steps: int | None = None,
@@ -350,9 +357,7 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
             finished(task, steps)
     except KeyboardInterrupt:
         progress.close()
-        print(f'interrupted: {progress.done}/{len(tasks)} trials kept in {out}; run the same '
-              f'command again to resume', file=sys.stderr)
-        return 130
+        return interrupted(progress.done, len(tasks), out)
     finally:
         backend.close()
     progress.close()

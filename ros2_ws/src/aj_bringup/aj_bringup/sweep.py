@@ -418,7 +418,7 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
     """Run (or resume) a sweep, then write its table, figures and SWEEP.md; the exit status
     (0, 1 if a trial failed, 130 if interrupted)."""
     from aj_bringup.backends import make_backend
-    from aj_bringup.experiment import Progress, check_resumable, cost, is_done
+    from aj_bringup.experiment import Progress, check_resumable, cost, interrupted, is_done
     sweep = load_sweep(path)
     out = os.path.abspath(out or default_out(sweep.name))
     check_folder(out, sweep)
@@ -445,9 +445,8 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
                                  'seed': task.spec.seed, 'error': error})
                 progress.fail()
     except KeyboardInterrupt:
-        print(f'\ninterrupted: {sum(map(is_done, tasks))}/{len(tasks)} trials kept in {out}; '
-              f'run the same command again to resume', file=sys.stderr)
-        return 130
+        print(file=sys.stderr)
+        return interrupted(sum(map(is_done, tasks)), len(tasks), out)
     finally:
         backend.close()
     progress.close()
