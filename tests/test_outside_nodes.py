@@ -276,7 +276,7 @@ def test_plain_subscribers_hear_every_topic_of_a_recorded_run_without_qos_errors
         StepEvent
     from geometry_msgs.msg import TwistStamped, Vector3Stamped
     from nav_msgs.msg import Odometry
-    from rclpy.qos import qos_profile_sensor_data
+    from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import BatteryState, LaserScan
     from visualization_msgs.msg import MarkerArray
@@ -293,13 +293,19 @@ def test_plain_subscribers_hear_every_topic_of_a_recorded_run_without_qos_errors
         def count(_):
             table[topic] += 1
         return count
+    # `world` is published once at the start (latched): a viewer asks for transient local, as
+    # `ros2 topic echo --qos-durability transient_local` does; every other topic: default QoS.
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     for topic in SHRL_TOPICS:
         probe.node.create_subscription(types.get(topic, OptionChoice), topic,
-                                       counter(heard, topic), DEFAULT)
+                                       counter(heard, topic),
+                                       latched if topic == 'world' else DEFAULT)
     for topic in SENSORS:
         probe.node.create_subscription(types[topic], topic, counter(heard_be, topic),
                                        qos_profile_sensor_data)
-    run = AjRun('shrl', '--episodes', 2, '--seed', 4, '--max-steps', 60, out=tmp_path / 'run')
+    # The listener is an outside node that the graph does not wait for: the run must outlast
+    # its discovery of every node (seconds at worst), or it hears nothing of a late one.
+    run = AjRun('shrl', '--episodes', 3, '--seed', 4, '--max-steps', 400, out=tmp_path / 'run')
     try:
         assert probe.spin_until(lambda: run.proc.poll() is not None, 180), run.output
         probe.spin_until(lambda: False, 0.5)

@@ -157,7 +157,7 @@ class Runner:
         out = sys.stdout if out is None else out
         import rclpy
         from rclpy.context import Context
-        from aj_msgs.msg import JudgeVerdict, StepEvent
+        from aj_msgs.msg import StepEvent
         from aj_bringup.executors import make_executor
         from aj_bringup.qos import DECISION_SUB
 
@@ -168,17 +168,17 @@ class Runner:
         self.node = rclpy.create_node('aj_runner', context=self.context)
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
-        self._verdict_type = JudgeVerdict
         self._unheard = list(spec.judged_levels)   # levels whose verdicts are not subscribed
         # Before any node starts: the env starts once its step publisher matched this one.
         self._subscribe(StepEvent, 'step', self._on_step, DECISION_SUB)
-        # The track (odom, paired with the step events by stamp) and the strategy ends.
+        # The track (odom, paired with the step events by stamp) and the strategy ends: like
+        # the verdicts, subscribed once their publishers are seen, with their history.
         from nav_msgs.msg import Odometry
-        self._subscribe(Odometry, 'odom', self._on_odom, DECISION_SUB)
+        self._later = {f'{NAMESPACE}/odom': (Odometry, self._on_odom)}
         if spec.agent == 'hrl':
             from aj_msgs.msg import OptionChoice
-            self._subscribe(OptionChoice, 'tactician/status', self.metrics.on_status,
-                            DECISION_SUB)
+            self._later[f'{NAMESPACE}/tactician/status'] = (OptionChoice,
+                                                            self.metrics.on_status)
         self.started = time.monotonic()
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
@@ -188,20 +188,23 @@ class Runner:
         self._cpu_first = None
         self._cpu_last = None
 
-    def _subscribe_verdicts(self) -> None:
-        """Subscribe a judged level's verdicts once its judge's publisher is discovered, by the
-        recorder's rule (aj_bringup.qos.subscription_for): transient local when the judge
-        offers it, so every verdict is heard however late the runner matched the judge."""
+    def _subscribe_late(self) -> None:
+        """Subscribe the verdicts of each judged level, the odom and the tactician's statuses
+        once their publishers are discovered, by the recorder's rule (aj_bringup.qos.
+        subscription_for): transient local when the publisher offers it, so every message is
+        heard however late the runner matched its publisher."""
         from aj_bringup.qos import subscription_for
-        for level in list(self._unheard):
-            topic = f'{NAMESPACE}/{level}/verdict'
+        if self._unheard:
+            from aj_msgs.msg import JudgeVerdict
+            for level in list(self._unheard):
+                self._later[f'{NAMESPACE}/{level}/verdict'] = (
+                    JudgeVerdict, lambda msg, lv=level: self.metrics.on_verdict(lv, msg))
+            self._unheard = []
+        for topic, (kind, callback) in list(self._later.items()):
             offered = [i.qos_profile for i in self.node.get_publishers_info_by_topic(topic)]
-            if not offered:
-                continue
-            self._unheard.remove(level)
-            self._subscribe(self._verdict_type, topic,
-                            lambda msg, lv=level: self.metrics.on_verdict(lv, msg),
-                            subscription_for(offered))
+            if offered:
+                del self._later[topic]
+                self._subscribe(kind, topic, callback, subscription_for(offered))
 
     def _subscribe(self, kind, topic: str, callback, profile):
         """A subscription with the incompatible-QoS event logged (aj_sim.node_qos)."""
@@ -261,8 +264,8 @@ class Runner:
         return len(self.metrics.finished()) >= self.spec.episodes
 
     def spin(self, seconds: float) -> None:
-        if self._unheard:
-            self._subscribe_verdicts()
+        if self._unheard or self._later:
+            self._subscribe_late()
         self.executor.spin_once(timeout_sec=seconds)
 
     def check_nodes(self) -> None:

@@ -177,7 +177,7 @@ class EnvNode(Node):
         self._pub_velocity = pub(TwistStamped, 'velocity', qos.SENSOR_PUB)
         self._pub_battery = pub(BatteryState, 'battery', qos.SENSOR_PUB)
         self._pub_recharge = pub(Vector3Stamped, 'recharge', qos.SENSOR_PUB)
-        self._pub_odom = pub(Odometry, 'odom', qos.SENSOR_PUB)
+        self._pub_odom = pub(Odometry, 'odom', qos.DECISION)  # history: the runner's track
         self._pub_step = pub(StepEvent, 'step', qos.EVENT)
         self._pub_episode = pub(EpisodeSummary, 'episode', qos.EVENT)
         self._pub_world = pub(MarkerArray, 'world', qos.LATCHED)
