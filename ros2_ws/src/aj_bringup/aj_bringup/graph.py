@@ -180,6 +180,7 @@ class Runner:
             self._later[f'{NAMESPACE}/tactician/status'] = (OptionChoice,
                                                             self.metrics.on_status)
         self.started = time.monotonic()
+        self._finished_at = None   # wall time at which the last episode was counted
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
         self.last_step_at = None
@@ -260,8 +261,27 @@ class Runner:
                            f'{"" if row.reached_goal else ", step cap"} | {rate:,.0f} ticks/s\n')
             self.out.flush()
 
+    #: After the last episode, how long the runner waits at most for the verdicts, statuses and
+    #: poses still in flight [wall s] (their subscriptions may match after the env started).
+    DRAIN = 10.0
+
     def done(self) -> bool:
-        return len(self.metrics.finished()) >= self.spec.episodes
+        """Every episode finished, every late subscription made, and (for a tactician judge) a
+        verdict for every step; or DRAIN s have passed since the last episode (warned)."""
+        if len(self.metrics.finished()) < self.spec.episodes:
+            return False
+        if self._finished_at is None:
+            self._finished_at = time.monotonic()
+        complete = not (self._unheard or self._later) and all(
+            self.metrics.judged_every_step(level) for level in self.spec.judged_levels
+            if level == 'tactician')
+        if complete:
+            return True
+        if time.monotonic() - self._finished_at < self.DRAIN:
+            return False
+        self.out.write(f'warning: the runner has not heard every verdict, status or pose '
+                       f'{self.DRAIN:g} s after the last episode; writing what it has\n')
+        return True
 
     def spin(self, seconds: float) -> None:
         if self._unheard or self._later:

@@ -317,6 +317,12 @@ class RunMetrics:
             stats.interjections += 1
             self._row(episode).interjections += 1
 
+    def judged_every_step(self, level: str) -> bool:
+        """Whether every finished episode has a `level` verdict for each of its steps (true of
+        a primitive-level judge, which judges every command; the graph runner waits for it)."""
+        return all(self._judge.get((row.episode, level), _JudgeEpisode()).decisions >= row.steps
+                   for row in self.finished())
+
     def judge_rows(self) -> list:
         """(episode, level, decisions, interjections, mean probability, states) of every
         finished episode and judged level; states: keys judged up to that episode's end."""

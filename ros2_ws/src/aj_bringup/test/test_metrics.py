@@ -96,3 +96,20 @@ def test_arrival_order_does_not_change_the_files(tmp_path):
     assert feed(events, tmp_path / 'a') == feed(shuffled, tmp_path / 'b')
     judge = (tmp_path / 'b' / 'judge.csv').read_text().splitlines()
     assert judge[1:] == ['1,tactician,2,1,0.925000,2', '2,tactician,1,1,0.800000,3']
+
+
+def test_judged_every_step_waits_for_the_verdict_of_every_step():
+    """The graph runner is done only once a tactician judge's verdicts of every step of the
+    finished episodes have come (their subscription may match after the env started)."""
+    m = RunMetrics()
+    for tick in range(3):
+        m.on_step(step(0, tick, done=tick == 2))
+    assert not m.judged_every_step('tactician')     # two steps, no verdict yet
+    m.on_verdict('tactician', verdict(0, False, 0.5, tick=0))
+    assert not m.judged_every_step('tactician')
+    m.on_verdict('tactician', verdict(0, True, 0.9, tick=1))
+    assert m.judged_every_step('tactician')
+    m.on_verdict('tactician', verdict(0, True, 0.9, tick=1))  # history again: counts once
+    assert m.judged_every_step('tactician')
+    m.on_step(step(1, 0))                            # an unfinished episode does not count
+    assert m.judged_every_step('tactician')
