@@ -159,7 +159,7 @@ class Runner:
         from rclpy.context import Context
         from aj_msgs.msg import StepEvent
         from aj_bringup.executors import make_executor
-        from aj_bringup.qos import DECISION_SUB
+        from aj_bringup.qos import DECISION
 
         self.spec, self.group, self.out = spec, group, out
         self.metrics = RunMetrics(v_safe=spec.sim.v_safe)
@@ -168,17 +168,22 @@ class Runner:
         self.node = rclpy.create_node('aj_runner', context=self.context)
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
-        self._unheard = list(spec.judged_levels)   # levels whose verdicts are not subscribed
-        # Before any node starts: the env starts once its step publisher matched this one.
-        self._subscribe(StepEvent, 'step', self._on_step, DECISION_SUB)
-        # The track (odom, paired with the step events by stamp) and the strategy ends: like
-        # the verdicts, subscribed once their publishers are seen, with their history.
+        # Every subscription before any node starts, transient local as our publishers offer it
+        # (R, TL, 1000; like the recorder and a latching viewer): the env starts once its step
+        # publisher matched its readers, and an outside reader of `step` may count among them
+        # before this runner has matched; the history then brings what it would have missed
+        # (each message is counted once). Step events, each judged level's verdicts, the track
+        # (odom, paired with the step events by stamp) and the strategy ends.
+        from aj_msgs.msg import JudgeVerdict
         from nav_msgs.msg import Odometry
-        self._later = {f'{NAMESPACE}/odom': (Odometry, self._on_odom)}
+        self._subscribe(StepEvent, 'step', self._on_step, DECISION)
+        for level in spec.judged_levels:
+            self._subscribe(JudgeVerdict, f'{level}/verdict',
+                            lambda msg, lv=level: self.metrics.on_verdict(lv, msg), DECISION)
+        self._subscribe(Odometry, 'odom', self._on_odom, DECISION)
         if spec.agent == 'hrl':
             from aj_msgs.msg import OptionChoice
-            self._later[f'{NAMESPACE}/tactician/status'] = (OptionChoice,
-                                                            self.metrics.on_status)
+            self._subscribe(OptionChoice, 'tactician/status', self.metrics.on_status, DECISION)
         self.started = time.monotonic()
         self._finished_at = None   # wall time at which the last episode was counted
         self.ticks = 0
@@ -188,24 +193,6 @@ class Runner:
         # (ticks, wall s, {name: (pid, cpu s)}); the runner itself is named 'runner'.
         self._cpu_first = None
         self._cpu_last = None
-
-    def _subscribe_late(self) -> None:
-        """Subscribe the verdicts of each judged level, the odom and the tactician's statuses
-        once their publishers are discovered, by the recorder's rule (aj_bringup.qos.
-        subscription_for): transient local when the publisher offers it, so every message is
-        heard however late the runner matched its publisher."""
-        from aj_bringup.qos import subscription_for
-        if self._unheard:
-            from aj_msgs.msg import JudgeVerdict
-            for level in list(self._unheard):
-                self._later[f'{NAMESPACE}/{level}/verdict'] = (
-                    JudgeVerdict, lambda msg, lv=level: self.metrics.on_verdict(lv, msg))
-            self._unheard = []
-        for topic, (kind, callback) in list(self._later.items()):
-            offered = [i.qos_profile for i in self.node.get_publishers_info_by_topic(topic)]
-            if offered:
-                del self._later[topic]
-                self._subscribe(kind, topic, callback, subscription_for(offered))
 
     def _subscribe(self, kind, topic: str, callback, profile):
         """A subscription with the incompatible-QoS event logged (aj_sim.node_qos)."""
@@ -266,15 +253,14 @@ class Runner:
     DRAIN = 10.0
 
     def done(self) -> bool:
-        """Every episode finished, every late subscription made, and (for a tactician judge) a
-        verdict for every step; or DRAIN s have passed since the last episode (warned)."""
+        """Every episode finished and (for a tactician judge) a verdict for every step; or DRAIN
+        s have passed since the last episode (warned)."""
         if len(self.metrics.finished()) < self.spec.episodes:
             return False
         if self._finished_at is None:
             self._finished_at = time.monotonic()
-        complete = not (self._unheard or self._later) and all(
-            self.metrics.judged_every_step(level) for level in self.spec.judged_levels
-            if level == 'tactician')
+        complete = all(self.metrics.judged_every_step(level)
+                       for level in self.spec.judged_levels if level == 'tactician')
         if complete:
             return True
         if time.monotonic() - self._finished_at < self.DRAIN:
@@ -284,8 +270,6 @@ class Runner:
         return True
 
     def spin(self, seconds: float) -> None:
-        if self._unheard or self._later:
-            self._subscribe_late()
         self.executor.spin_once(timeout_sec=seconds)
 
     def check_nodes(self) -> None:
