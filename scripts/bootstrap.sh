@@ -38,7 +38,7 @@ if [ ! -f "$venv/.aj-requirements-$req_hash" ]; then
   touch "$venv/.aj-requirements-$req_hash"
 fi
 
-# 2. CMake path repair (DESIGN.md: install facts) ---------------------------------------------
+# 2. CMake path repair (README: the two commands) --------------------------------------------
 if [ ! -f "$venv/.aj-cmake-repaired" ]; then
   say 'repairing CMake paths left by the wheels'
   "$venv/bin/python" "$top/scripts/repair_cmake_paths.py" "$venv"

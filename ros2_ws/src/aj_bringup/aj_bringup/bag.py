@@ -1,6 +1,6 @@
 """Bags of a run: rosbag2 directories with MCAP storage, written, read and recovered.
 
-No rclpy here (STYLE.md: logic beside the node). The recorder node hands `BagWriter` the raw CDR
+No rclpy here (logic beside the node). The recorder node hands `BagWriter` the raw CDR
 bytes it receives; `read_bag` decodes with the message definitions stored in the bag itself, so a
 bag reads back on a machine without the aj_msgs build; `reindex` rebuilds a bag whose recorder was
 killed (SIGKILL, power loss): such an MCAP file has no summary and no footer, and the bag

@@ -31,7 +31,7 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage dump (DESIGN.md: command line)
+    def error(self, message):  # one line, no usage dump (README: Command line)
         raise UsageError(f'{self.prog}: {message}')
 
 

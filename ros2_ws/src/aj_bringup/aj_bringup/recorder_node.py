@@ -266,7 +266,7 @@ def _error_line(err: BaseException) -> str:
 
 
 def main(args=None) -> int:
-    """Entry point of `ros2 run aj_bringup recorder` (Jazzy form, see STYLE.md)."""
+    """Entry point of `ros2 run aj_bringup recorder` (the Jazzy form of aj_sim.node_main)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):

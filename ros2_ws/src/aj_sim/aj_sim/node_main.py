@@ -11,7 +11,7 @@ refused start as exactly one line on stderr and exits with status 2, no tracebac
 where ``<node>`` is the node's name (after remapping, e.g. ``judge_tactician``) and ``<reason>``
 one of ``must be in [low, high], got <value>``, ``must be one of a, b, got '<value>'``,
 ``expected <type>, got <value>`` or the config's own rule. :func:`run` is the whole Jazzy entry
-point (STYLE.md): start, spin, a clean shutdown on Ctrl-C / SIGTERM.
+point: start, spin, a clean shutdown on Ctrl-C / SIGTERM.
 
 Executors (:func:`make_executor`): a node spins rclpy's EventsExecutor unless it asks for the
 single-threaded one (``run(..., executor='single')``: the judge, whose SetBool service crashes
@@ -206,7 +206,7 @@ def _shutting_down(wait: float = 1.0) -> bool:
 
 def run(node_class: Callable, args=None, name: Optional[str] = None,
         executor: str = 'events') -> None:
-    """The Jazzy entry point (STYLE.md): :func:`start`, spin (``executor``: 'events' or
+    """The Jazzy entry point: :func:`start`, spin (``executor``: 'events' or
     'single', see :func:`make_executor`) until SIGINT, SIGTERM or an external shutdown, then
     destroy the node and shut the context down; no traceback on any of those."""
     stop = threading.Event()

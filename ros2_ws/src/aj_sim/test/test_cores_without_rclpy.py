@@ -1,4 +1,4 @@
-"""The cores never import rclpy (STYLE.md, docs/ARCHITECTURE.md): each core module, imported
+"""The cores never import rclpy (docs/ARCHITECTURE.md): each core module, imported
 alone in a fresh interpreter, leaves no ``rclpy`` in ``sys.modules``.
 
 Node configuration that needs rclpy (QoS profiles: ``aj_sim.node_qos``; the entry point:

@@ -1,4 +1,4 @@
-"""Message conversion (aj_sim.convert): built directly, no running ROS (STYLE.md, Tests)."""
+"""Message conversion (aj_sim.convert): built directly, no running ROS."""
 
 import math
 
