@@ -20,6 +20,7 @@
 Recorder SIGINT/SIGTERM (a complete bag) is covered by aj_bringup/test/test_recorder.py.
 """
 
+import os
 import re
 import time
 
@@ -276,6 +277,26 @@ def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, preset, name):
             f'{held} ticks in all')
 
 
+def orphans(run: AjRun) -> str:
+    """What is known of the nodes left alive (state, kernel wait, last log lines); then end
+    them, so that a failed test leaves nothing behind."""
+    import signal as sig
+    lines = []
+    for name, pid in node_pids(run.params_file).items():
+        try:
+            wchan = open(f'/proc/{pid}/wchan').read()
+            status = [line for line in open(f'/proc/{pid}/status')
+                      if line.startswith(('State', 'SigPnd', 'ShdPnd', 'SigCgt', 'Threads'))]
+        except OSError:
+            wchan, status = '?', []
+        log = run.out / 'logs' / f'{name}.log'
+        tail = log.read_text().splitlines()[-15:] if log.is_file() else []
+        lines.append(f'{name} (pid {pid}) wchan {wchan}; ' + ' '.join(s.strip() for s in status)
+                     + '\n    ' + '\n    '.join(tail))
+        os.kill(pid, sig.SIGKILL)
+    return 'orphaned nodes:\n' + '\n'.join(lines)
+
+
 def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros_domain):
     from aj_bringup.bag import bag_info
     run = AjRun(*RUN, out=tmp_path / 'run')
@@ -291,7 +312,7 @@ def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros
         took = time.monotonic() - t0
     finally:
         run.close()
-    assert gone, f'orphaned nodes: {node_pids(run.params_file)}'
+    assert gone, orphans(run)
     info = bag_info(run.out / 'bag')  # closed by the recorder on SIGTERM: indexed and complete
     assert info.message_count > 0
     assert_prefix_of_every_episode(step_keys(run.out / 'bag'))
@@ -300,6 +321,46 @@ def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros
 
 
 # -- start order ------------------------------------------------------------------------------
+
+def test_the_runner_subscribes_step_only_once_it_hears_every_publisher_it_counts(ros_domain,
+                                                                                  monkeypatch):
+    """The env starts when the runner's step subscription matched: the runner makes it only
+    once its verdict, odom and status subscriptions have a publisher each, so a judge killed
+    early cannot have said anything the runner missed (or after MATCH_TIMEOUT s, warned)."""
+    import io
+    from aj_bringup.graph import Runner
+    from aj_bringup.presets import RunSpec
+    from aj_bringup.procs import NodeGroup
+    from aj_msgs.msg import JudgeVerdict, OptionChoice
+    from nav_msgs.msg import Odometry
+    from aj_sim import node_qos as qos
+    out = io.StringIO()
+    runner = Runner(RunSpec(preset='shrl', episodes=1), NodeGroup([], '/tmp'), out=out)
+    node, executor, close = probe_node('stand_in_publishers')
+    try:
+        assert runner.spec.judged_levels == ('tactician',)
+        for kind, topic in ((JudgeVerdict, 'tactician/verdict'), (Odometry, 'odom')):
+            qos.publisher(node, kind, topic, qos.DECISION)
+        runner.spin(0.2)
+        runner.spin(0.2)
+        # no status publisher yet: still no step subscription
+        assert runner._step is None and runner.node.count_subscribers('/aj/step') == 0
+        qos.publisher(node, OptionChoice, 'tactician/status', qos.DECISION)
+        assert wait_until(lambda: runner.spin(0.05) or runner._step is not None, 20)
+        assert 'warning' not in out.getvalue()
+        # and with a publisher that never comes: subscribed after MATCH_TIMEOUT, warned
+        lonely = Runner(RunSpec(preset='shrl', episodes=1, judges=('strategist',)),
+                        NodeGroup([], '/tmp'), out=out)
+        monkeypatch.setattr(lonely, 'MATCH_TIMEOUT', 0.3)
+        try:
+            assert wait_until(lambda: lonely.spin(0.05) or lonely._step is not None, 10)
+            assert 'no publisher of /aj/strategist/verdict' in out.getvalue(), out.getvalue()
+        finally:
+            lonely.close()
+    finally:
+        close()
+        runner.close()
+
 
 def _late_listener():
     """A node of its own context that subscribes `world` (latched) and `step` late."""

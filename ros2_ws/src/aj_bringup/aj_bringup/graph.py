@@ -157,7 +157,6 @@ class Runner:
         out = sys.stdout if out is None else out
         import rclpy
         from rclpy.context import Context
-        from aj_msgs.msg import StepEvent
         from aj_bringup.executors import make_executor
         from aj_bringup.qos import DECISION
 
@@ -168,22 +167,29 @@ class Runner:
         self.node = rclpy.create_node('aj_runner', context=self.context)
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
-        # Every subscription before any node starts, transient local as our publishers offer it
-        # (R, TL, 1000; like the recorder and a latching viewer): the env starts once its step
-        # publisher matched its readers, and an outside reader of `step` may count among them
-        # before this runner has matched; the history then brings what it would have missed
-        # (each message is counted once). Step events, each judged level's verdicts, the track
-        # (odom, paired with the step events by stamp) and the strategy ends.
+        # Every subscription transient local as our publishers offer it (R, TL, 1000; like the
+        # recorder and a latching viewer), so each message is counted once however late its
+        # subscription matched. The verdicts, the track (odom, paired with the step events by
+        # stamp) and the strategy ends first; `step` only once each of those has matched its
+        # publisher (or after MATCH_TIMEOUT s, warned): the env starts when its step publisher
+        # has matched this runner among its readers, so no publisher can say anything (and die,
+        # a killed judge) before this runner hears it. An outside reader of `step` may count
+        # among the env's readers in the runner's place; the step history then brings what the
+        # runner missed.
         from aj_msgs.msg import JudgeVerdict
         from nav_msgs.msg import Odometry
-        self._subscribe(StepEvent, 'step', self._on_step, DECISION)
+        self._step = None
+        self._first = []   # the subscriptions that must match before `step` is subscribed
         for level in spec.judged_levels:
-            self._subscribe(JudgeVerdict, f'{level}/verdict',
-                            lambda msg, lv=level: self.metrics.on_verdict(lv, msg), DECISION)
-        self._subscribe(Odometry, 'odom', self._on_odom, DECISION)
+            self._first.append(self._subscribe(
+                JudgeVerdict, f'{level}/verdict',
+                lambda msg, lv=level: self.metrics.on_verdict(lv, msg), DECISION))
+        self._first.append(self._subscribe(Odometry, 'odom', self._on_odom, DECISION))
         if spec.agent == 'hrl':
             from aj_msgs.msg import OptionChoice
-            self._subscribe(OptionChoice, 'tactician/status', self.metrics.on_status, DECISION)
+            self._first.append(self._subscribe(OptionChoice, 'tactician/status',
+                                               self.metrics.on_status, DECISION))
+        self._first_since = None
         self.started = time.monotonic()
         self._finished_at = None   # wall time at which the last episode was counted
         self.ticks = 0
@@ -269,7 +275,29 @@ class Runner:
                        f'{self.DRAIN:g} s after the last episode; writing what it has\n')
         return True
 
+    #: Longest the runner waits for its verdict, odom and status subscriptions to match before
+    #: it subscribes `step` anyway (and the env may start) [wall s].
+    MATCH_TIMEOUT = 30.0
+
+    def _subscribe_step(self) -> None:
+        """Subscribe `step` once the other subscriptions matched (or MATCH_TIMEOUT passed)."""
+        from aj_msgs.msg import StepEvent
+        from aj_bringup.qos import DECISION
+        now = time.monotonic()
+        if self._first_since is None:
+            self._first_since = now
+        waiting = [sub.topic_name for sub in self._first if sub.get_publisher_count() < 1]
+        if waiting and now - self._first_since < self.MATCH_TIMEOUT:
+            return
+        if waiting:
+            self.out.write(f'warning: the runner has no publisher of {", ".join(waiting)} after '
+                           f'{self.MATCH_TIMEOUT:g} s; counting the run without waiting longer\n')
+            self.out.flush()
+        self._step = self._subscribe(StepEvent, 'step', self._on_step, DECISION)
+
     def spin(self, seconds: float) -> None:
+        if self._step is None:
+            self._subscribe_step()
         self.executor.spin_once(timeout_sec=seconds)
 
     def check_nodes(self) -> None:

@@ -22,7 +22,8 @@ time per message (README, Benchmarks). Either is spun with ``spin_once()`` in a 
 rclpy's ``EventsExecutor.spin()`` busy-loops without running callbacks.
 
 Shutdown: :func:`run` handles SIGINT and SIGTERM itself (rclpy's own signal handler is off): the
-signal only ends the spin loop, and the node is destroyed and the context shut down after it.
+signal only ends the spin loop, and the node is destroyed and the context shut down after it
+(within SHUTDOWN_GRACE s, or the process exits with an error line).
 rclpy's handler shuts the context down under a running executor instead, which now and then
 made ``take_message`` raise a RuntimeError (a traceback and exit status 1 after a good run).
 
@@ -204,13 +205,42 @@ def _shutting_down(wait: float = 1.0) -> bool:
     return True
 
 
+#: Longest a clean shutdown may take after a stop signal before the node exits anyway, with
+#: an error line and status 1 [s]; SHUTDOWN_GRACE + 5 s later the kernel ends it (SIGALRM)
+#: even if the interpreter is stuck in native code. A node that hangs in its shutdown would
+#: otherwise outlive a runner killed with SIGKILL (procs: PDEATHSIG sends it SIGTERM).
+SHUTDOWN_GRACE = 10.0
+
+
+def _exit_if_stuck(name: Optional[str]) -> threading.Timer:
+    """Arm the shutdown watchdog (SHUTDOWN_GRACE) for this process; cancel the returned timer
+    and signal.alarm(0) when the shutdown is done."""
+    def expire() -> None:
+        sys.stderr.write(f'error: {name or "node"}: the clean shutdown did not finish '
+                         f'{SHUTDOWN_GRACE:g} s after the stop signal; exiting\n')
+        sys.stderr.flush()
+        os._exit(1)
+    timer = threading.Timer(SHUTDOWN_GRACE, expire)
+    timer.daemon = True
+    timer.start()
+    signal.alarm(int(SHUTDOWN_GRACE) + 5)
+    return timer
+
+
 def run(node_class: Callable, args=None, name: Optional[str] = None,
         executor: str = 'events') -> None:
     """The Jazzy entry point: :func:`start`, spin (``executor``: 'events' or
     'single', see :func:`make_executor`) until SIGINT, SIGTERM or an external shutdown, then
     destroy the node and shut the context down; no traceback on any of those."""
     stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in STOP_SIGNALS}
+    watchdog = []
+
+    def on_stop(*_) -> None:
+        if not stop.is_set():
+            watchdog.append(_exit_if_stuck(name))
+        stop.set()
+
+    previous = {sig: signal.signal(sig, on_stop) for sig in STOP_SIGNALS}
     node = start(node_class, args, name, signal_handlers=False)
     spinner = make_executor(executor)
     spinner.add_node(node)
@@ -230,3 +260,6 @@ def run(node_class: Callable, args=None, name: Optional[str] = None,
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        for timer in watchdog:
+            timer.cancel()
+            signal.alarm(0)

@@ -104,3 +104,40 @@ def test_the_judge_asks_for_the_single_threaded_executor():
     from aj_judge import judge_node
     assert "executor='single'" in inspect.getsource(judge_node.main)
 
+
+
+STUCK = textwrap.dedent('''
+    import os, signal, sys, time
+    from rclpy.node import Node
+    from aj_sim import node_main
+    node_main.SHUTDOWN_GRACE = float(sys.argv[1])
+
+    class Stuck(Node):
+        def __init__(self):
+            super().__init__('stuck')
+            self.create_timer(0.05, lambda: os.kill(os.getpid(), signal.SIGTERM))
+
+        def destroy_node(self):
+            print('destroying', flush=True)
+            time.sleep(3600)  # a shutdown that never finishes
+
+    node_main.run(Stuck, name='stuck')
+''')
+
+
+def test_a_shutdown_that_hangs_ends_after_the_grace_with_an_error_line(tmp_path):
+    """A node whose clean shutdown hangs exits SHUTDOWN_GRACE s after the stop signal (status
+    1, one error line), so a runner killed with SIGKILL leaves no orphan behind."""
+    import time
+    script = tmp_path / 'stuck.py'
+    script.write_text(STUCK)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    t0 = time.monotonic()
+    out = subprocess.run([sys.executable, str(script), '1.5'], env=env, capture_output=True,
+                         text=True, timeout=60)
+    took = time.monotonic() - t0
+    assert out.returncode == 1, out.stdout + out.stderr
+    assert 'destroying' in out.stdout
+    assert ('error: stuck: the clean shutdown did not finish 1.5 s after the stop signal; '
+            'exiting') in out.stderr.splitlines(), out.stderr
+    assert took < 30, took
