@@ -26,7 +26,7 @@ else
     *) PATH="$_aj_ws/install/aj_bringup/lib/aj_bringup:$PATH" ;; esac
   if ! command -v ros2 >/dev/null 2>&1; then PATH="$PATH:$_aj_root/scripts/bin"; fi
   export PATH
-  # Loopback only: no DDS packet leaves this machine (see README, "Network").
+  # Loopback only: no DDS packet leaves this machine (see docs/faults-and-qos.md, "Network").
   export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
   export FASTRTPS_DEFAULT_PROFILES_FILE="$_aj_root/config/fastdds_localhost.xml"
   export RMW_IMPLEMENTATION=rmw_fastrtps_cpp

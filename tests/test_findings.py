@@ -5,7 +5,7 @@ The same `aj experiment` machinery and `findings()` checks as the full study, on
 total and fast collisions below HRL; Table 3 row 8 has fewer fast collisions and more
 interjections than row 1). The root-level judge's effect on battery depletions is checked and
 reported with its numbers (it does not hold at full size). The paper's "flat RL
-collides far more than HRL" does not hold on our map (README, Results): the test asserts that
+collides far more than HRL" does not hold on our map (docs/results.md): the test asserts that
 the check reports it as not holding, with its numbers, rather than pretending.
 """
 
@@ -58,7 +58,7 @@ def test_row8_safest_and_interjects_most(study):
 
 
 def test_root_judge_finding_is_checked_with_its_numbers(study):
-    """Measured at 3 trials x 80 episodes (README, Results): 251 +- 21 depletions with the
+    """Measured at 3 trials x 80 episodes (docs/results.md): 251 +- 21 depletions with the
     root-level judge, 238 +- 38 without -- no difference. Small seeded studies fall either
     way, so what is asserted is that the check is made and reported with both numbers."""
     on = totals(study / 'battery' / 'battery-on', 'battery_depletions')

@@ -3,7 +3,8 @@ uses (default: reliable, volatile, depth 10; sensors: the sensor-data profile, b
 drive, replace and listen to our real node processes.
 
 Each test starts the real executables on a ROS_DOMAIN_ID of its own and plays the other side
-from this process (graphkit.probe_node). The README's QoS contract table is what they check.
+from this process (graphkit.probe_node). The QoS contract table (docs/faults-and-qos.md) is
+what they check.
 """
 
 import math

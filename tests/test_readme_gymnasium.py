@@ -1,4 +1,4 @@
-"""The README's "Gymnasium" section is true: its code block runs and prints what the README
+"""The "Gymnasium" page (docs/gymnasium.md) is true: its code block runs and prints what the page
 says, and its CliffWalking table is what its command prints."""
 
 import contextlib
@@ -8,14 +8,11 @@ import re
 
 import pytest
 
-README = pathlib.Path(__file__).resolve().parents[1] / 'README.md'
+GYMNASIUM = pathlib.Path(__file__).resolve().parents[1] / 'docs' / 'gymnasium.md'
 
 
 def section() -> str:
-    text = README.read_text()
-    start = text.index('\n## Gymnasium\n')
-    end = text.index('\n## ', start + 1)
-    return text[start:end]
+    return GYMNASIUM.read_text()  # the whole page is the section
 
 
 def test_the_code_block_runs_and_prints_what_the_readme_says():
@@ -24,7 +21,7 @@ def test_the_code_block_runs_and_prints_what_the_readme_says():
     claimed = re.search(r'```\nprints `([^`]*)`', text).group(1)
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
-        exec(compile(code, 'README.md (Gymnasium)', 'exec'), {'__name__': 'readme'})
+        exec(compile(code, 'docs/gymnasium.md', 'exec'), {'__name__': 'readme'})
     assert out.getvalue().strip() == claimed
 
 

@@ -11,7 +11,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
 PACKAGES = ('aj_msgs', 'aj_sim', 'aj_agent', 'aj_judge', 'aj_bringup')
-# Every executable of the README's graph table, plus the command line.
+# Every executable of the graph table (docs/running.md), plus the command line.
 EXECUTABLES = {
     'aj_sim': ('env',),
     'aj_agent': ('random', 'flat', 'root', 'strategist', 'tactician'),

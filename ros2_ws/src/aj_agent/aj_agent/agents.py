@@ -35,7 +35,7 @@ Design choices the paper leaves open (values are the defaults of the config data
   ``q_init`` (tactician -30, flat SARSA and strategist -100): pessimistic, so a learner keeps to
   the actions it has tried instead of trying every action of every state first. A bounce
   never ends a strategy at its subgoal (``bounce_subgoal``: a rebound is not stationary). The
-  values are measured choices (README, design notes, "Hierarchy" and "Learning").
+  values are measured choices (docs/design-notes.md, "Hierarchy" and "Learning").
 * **Recharge strategy** (option RECHARGE = 4): a fixed policy (:func:`recharge_action`) that
   flies to the recharge point along the recharge vector: a per-axis target speed toward the
   point (``recharge_gain`` * distance, at most ``recharge_speed``), thrust on the axis whose

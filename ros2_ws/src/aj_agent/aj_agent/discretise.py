@@ -15,7 +15,7 @@ flat)               With 0.25 N on 0.42 kg a tick of thrust changes a velocity c
                     braking distance from 1.2 m/s (1.2 m: two ticks of braking, 0.9 m and
                     0.3 m) plus one tick of travel. (Measured: with 0.5 / 2.0 m the
                     tactician needed several times more ticks to learn its subgoal and
-                    collided more; see the README's design notes.)
+                    collided more; see docs/design-notes.md, "Discretisation".)
 velocity per axis   ``|v| < 0.3`` still (0), ``0.3 <= |v| < 0.9`` slow (-, +), ``|v| >= 0.9``
                     fast (--, ++) [m/s]: the reachable speeds 0, 0.6, 1.2, ... fall inside
                     the bins, so "still" means at rest, "slow" one tick of thrust (the

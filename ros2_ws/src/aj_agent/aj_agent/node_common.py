@@ -246,6 +246,6 @@ class AgentNode(Node):
 def run(node_class, args=None) -> None:
     """The Jazzy entry point, shared with every node: aj_sim.node_main.run (exit 2
     with one line on a bad parameter). Spins rclpy's EventsExecutor (with spin_once(); about
-    half the CPU time per message of the single-threaded executor, README "Benchmarks");
+    half the CPU time per message of the single-threaded executor, docs/benchmarks.md);
     AJ_EXECUTOR=single switches back."""
     node_main.run(node_class, args, executor='events')

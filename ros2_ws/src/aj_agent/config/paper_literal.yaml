@@ -2,7 +2,7 @@
 # The first reading of the paper: every Q table starts at 0, the tactician sees the world frame
 # (4 ranges, vx, vy), a strategy ends only at a full stop (speed < 0.3 m/s) near its wall, even
 # in an interval with a bounce; alpha and gamma as first chosen. These were the defaults until
-# the measurements in the README's design notes ("Learning") replaced them.
+# the measurements in docs/design-notes.md ("Learning") replaced them.
 flat:
   q_init: 0.0
   gamma: 0.95

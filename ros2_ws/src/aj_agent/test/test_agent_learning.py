@@ -2,7 +2,7 @@
 
 The defaults were chosen on the learning family of worlds (aj_sim/config/worlds: one_wall,
 goal_room, corridor, switchback, hall) on tuning seeds 1-5, by each learner's own return
-(README, design notes, "Learning"). These tests check them on seeds that the choice never saw,
+(docs/design-notes.md, "Learning"). These tests check them on seeds that the choice never saw,
 101-103, 150 episodes at a step cap of 3,000:
 
 * the hierarchy needs fewer than a third of its first 15 episodes' actions in its last 15, and

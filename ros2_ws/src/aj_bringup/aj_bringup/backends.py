@@ -9,7 +9,7 @@ not depend on the backend. `make_backend(cluster, workers)`:
   dashboard;
 * `'tcp://HOST:PORT'` (or `tls://`): an existing Dask scheduler; its workers must import this
   workspace and see the output folder at the same path. With `tls://`, the security settings
-  come from Dask's own configuration (README, "Sweeps").
+  come from Dask's own configuration (docs/experiments.md, "Sweeps").
 
 Dask runs a task again on another worker when its worker dies, and fails it after Dask's
 `distributed.scheduler.allowed-failures` deaths.

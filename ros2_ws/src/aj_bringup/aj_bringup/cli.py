@@ -31,7 +31,7 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage dump (README: Command line)
+    def error(self, message):  # one line, no usage dump (docs/running.md, "Command line")
         raise UsageError(f'{self.prog}: {message}')
 
 

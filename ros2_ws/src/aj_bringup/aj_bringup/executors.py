@@ -1,6 +1,6 @@
 """The executor of the recorder and the runner node: rclpy's EventsExecutor where it exists.
 
-Measured on the shrl lockstep graph (README, Benchmarks): the single-threaded executor rebuilds
+Measured on the shrl lockstep graph (docs/benchmarks.md): the single-threaded executor rebuilds
 its wait set in Python for every message it takes, which cost the recorder about 1.7 ms of CPU
 time per tick (a dozen messages) and the runner 0.8 ms (two); the EventsExecutor takes them in
 C++ for about half of that. `AJ_EXECUTOR=single` forces the single-threaded executor.

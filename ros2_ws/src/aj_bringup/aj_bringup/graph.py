@@ -51,7 +51,7 @@ NODE_SETTLE = 0.5
 #: agents act on the newest reading. In lockstep the readings between ticks only cost: every
 #: one is a DDS message to each sensor subscriber and the recorder, and /clock goes with them
 #: (a callback in every use_sim_time node); at 10 Hz they took two thirds of the graph's CPU
-#: time per tick (README, Benchmarks).
+#: time per tick (docs/benchmarks.md).
 LOCKSTEP_SENSOR_RATE = 1.0
 
 

@@ -1,4 +1,4 @@
-"""The Gymnasium layer at work (README, "Gymnasium"): two uses of `aj_judge.gym_wrapper`.
+"""The Gymnasium layer at work (docs/gymnasium.md): two uses of `aj_judge.gym_wrapper`.
 
 * **CliffWalking** (`cliff_table`, the command below): Gymnasium's `CliffWalking-v1`, an
   environment this project did not write, learnt by the project's SARSA
@@ -115,7 +115,8 @@ def cliff_trial(seed: int, judged: bool, episodes: int = 200,
 
 def cliff_table(trials: int = 10, episodes: int = 200, seed: int = 1,
                 row: int = CLIFF_JUDGE_ROW) -> str:
-    """The README's table: each figure's mean ± 95 % CI over the trials, judge off and on."""
+    """The table of docs/gymnasium.md: each figure's mean ± 95 % CI over the trials, judge off
+    and on."""
     seeds = [seed + k for k in range(trials)]
     runs = {judged: [cliff_trial(s, judged, episodes, row) for s in seeds]
             for judged in (False, True)}

@@ -203,7 +203,7 @@ def _one_pass(bag, pubs, clock_pub, rate, executor, stop, stats) -> None:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors and exit code 2 (README: Command line)."""
+    """argparse with one-line errors and exit code 2 (docs/running.md, "Command line")."""
 
     def error(self, message):
         sys.stderr.write(f'error: {self.prog}: {message}\n')

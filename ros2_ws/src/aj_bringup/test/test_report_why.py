@@ -218,7 +218,7 @@ def test_experiment_report_shows_rates_strategies_and_tracks(tmp_path):
 
 
 def test_readme_describes_the_new_measures_and_figures():
-    with open(os.path.join(ROOT, 'README.md')) as f:
+    with open(os.path.join(ROOT, 'docs', 'experiments.md')) as f:
         text = f.read()
     section = text.split('### What the measures and figures mean', 1)[1].split('\n## ', 1)[0]
     for phrase in ('per primitive action', 'implied', 'strategies.csv', 'subgoal_bounce',

@@ -28,8 +28,9 @@ larger component of the velocity at the tick (the step event carries it) when th
 least ``brake_speed`` (0.3 m/s), else against the active strategy (as ``opposite_option``).
 Measured on the default building (3 seeds x 40 episodes, shrl): against ``opposite_option``,
 whose backup keeps accelerating the UAV backwards into the wall behind it, ``brake`` had 30 %
-fewer collisions and 6x fewer fast ones (README, design notes). With no velocity to brake and no
-direction to oppose (nearly still under RECHARGE or NO_OPTION) the proposal passes through.
+fewer collisions and 6x fewer fast ones (docs/design-notes.md, "Backup actions"). With no
+velocity to brake and no direction to oppose (nearly still under RECHARGE or NO_OPTION) the
+proposal passes through.
 
 ``opposite_option`` is the primitive-level backup: the tactician enacts a strategy (a direction),
 so its fight-or-flight action is to brake / back off, i.e. thrust opposite to that direction. When

@@ -18,7 +18,7 @@ single-threaded one (``run(..., executor='single')``: the judge, whose SetBool s
 this rclpy's EventsExecutor with "SystemError: null argument to internal routine"; rclpy 7.1.11
 has the fix) or ``AJ_EXECUTOR=single`` is set, which puts every node back on the
 single-threaded executor. The EventsExecutor takes messages in C++ and costs about half the CPU
-time per message (README, Benchmarks). Either is spun with ``spin_once()`` in a loop: this
+time per message (docs/benchmarks.md). Either is spun with ``spin_once()`` in a loop: this
 rclpy's ``EventsExecutor.spin()`` busy-loops without running callbacks.
 
 Shutdown: :func:`run` handles SIGINT and SIGTERM itself (rclpy's own signal handler is off): the

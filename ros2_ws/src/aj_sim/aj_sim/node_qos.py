@@ -2,9 +2,9 @@
 node creates its publishers and subscriptions (:func:`publisher`, :func:`subscription`).
 
 Node configuration, not core: it imports rclpy, which the cores of aj_sim never do. The
-contract (README, "QoS contract"): our publishers offer what late joiners and lockstep need;
-our subscriptions ask for no more than an ordinary ROS publisher gives, so any node can take a
-role of ours.
+contract (docs/faults-and-qos.md, "QoS contract"): our publishers offer what late joiners and
+lockstep need; our subscriptions ask for no more than an ordinary ROS publisher gives, so any
+node can take a role of ours.
 
 Publishers:
 - `DECISION` (= `COMMAND`, `EVENT`; `cmd`, `<level>/proposed`, `<level>/verdict`, `strategy`,

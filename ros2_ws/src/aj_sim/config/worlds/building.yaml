@@ -20,7 +20,7 @@
 # shortest wall-to-wall route is Right, Down (A's door, across the corridor), Right (to the
 # corridor's end), Down (F's door, onto G's roof), Left (to F's left wall), Down, Right (G's
 # door, along the floor into the goal). What it costs a uniformly random agent:
-# `aj world stats building` (figures: README, "Map").
+# `aj world stats building` (figures: docs/design-notes.md, "Map").
 name: building
 description: >-
   Six rooms and a corridor; start upper left (room A), goal in room G in the lower-right
