@@ -19,7 +19,6 @@ import argparse
 import csv
 import math
 import sys
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -97,9 +96,9 @@ def main(argv=None):
     jobs = [(args.preset, s, w, k, args.episodes, args.max_steps)
             for s in args.settings for w in worlds for k in args.seeds]
     results = {}
-    with Pool(args.workers) as pool:
-        for job, rows in pool.imap_unordered(run_one, jobs):
-            results.setdefault((job[1], job[2]), []).append((job[3], rows))
+    from aj_bringup.experiment import run_unordered
+    for job, rows in run_unordered(run_one, jobs, args.workers):
+        results.setdefault((job[1], job[2]), []).append((job[3], rows))
     table = []
     print(f'preset {args.preset}, seeds {args.seeds[0]}-{args.seeds[-1]}, {args.episodes} '
           f'episodes, step cap {args.max_steps}; steps first {FIRST} -> last {LAST}, goals in '

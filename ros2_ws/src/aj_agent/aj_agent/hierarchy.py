@@ -46,9 +46,9 @@ from typing import Dict, List, Optional, Tuple, Union
 
 from aj_agent.agents import (FlatAgent, FlatConfig, HierarchyConfig, RandomAgent, Root,
                              Strategist, Tactician, save_path)
+from aj_sim.directions import LEVELS
 from aj_sim.seeding import component_rng
 
-LEVELS = ('tactician', 'strategist', 'root')
 
 
 def _check_judges(judges, allowed) -> Dict[str, object]:

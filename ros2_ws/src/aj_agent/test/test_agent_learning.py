@@ -19,13 +19,13 @@ tuned starts flat SARSA keeps off the walls better than the hierarchy in these w
 marker fails the suite the moment its test passes, so that the marker is removed.
 """
 
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from aj_bringup.batch import run_batch
+from aj_bringup.experiment import run_unordered
 from aj_bringup.presets import RunSpec
 
 WORLDS = Path(__file__).resolve().parents[2] / 'aj_sim' / 'config' / 'worlds'
@@ -37,22 +37,21 @@ RATIO = {'hrl': 1 / 3, 'flat': 1 / 2}
 
 
 def fly(job):
-    """(steps, collisions) per episode of one in-process run of (preset, world, seed)."""
+    """(job, (steps, collisions) per episode) of one in-process run of (preset, world, seed)."""
     preset, world, seed = job
     spec = RunSpec(preset=preset, episodes=EPISODES, seed=seed,
                    world=str(WORLDS / f'{world}.yaml'), max_steps=MAX_STEPS)
     rows = run_batch(spec).finished()
-    return np.array([(row.steps, row.collisions) for row in rows], dtype=float)
+    return job, np.array([(row.steps, row.collisions) for row in rows], dtype=float)
 
 
 def fly_all(worlds):
     """{(preset, world): [runs of the held-out seeds]} for flat and hrl, on two workers."""
     jobs = [(p, w, k) for p in ('flat', 'hrl') for w in worlds for k in HELD_OUT]
-    with Pool(2) as pool:
-        runs = pool.map(fly, jobs)
+    done = dict(run_unordered(fly, jobs, workers=2))
     out = {}
-    for (preset, world, _), rows in zip(jobs, runs):
-        out.setdefault((preset, world), []).append(rows)
+    for preset, world, seed in jobs:  # in seed order, whatever order they finished in
+        out.setdefault((preset, world), []).append(done[(preset, world, seed)])
     return out
 
 

@@ -21,6 +21,8 @@ import os
 
 import numpy as np
 
+from aj_sim.config import SimConfig
+from aj_sim.directions import LEVELS
 from aj_sim.env import f32 as _f32
 
 EPISODE_COLUMNS = ('episode', 'steps', 'return', 'collisions', 'fast_collisions',
@@ -29,7 +31,6 @@ COLLISION_COLUMNS = ('episode', 'tick', 'speed')
 JUDGE_COLUMNS = ('episode', 'level', 'decisions', 'interjections', 'mean_probability', 'states')
 STRATEGY_COLUMNS = ('episode', 'strategy', 'reason', 'count', 'ticks')
 TRACK_COLUMNS = ('episode', 'tick', 'x', 'y')
-LEVELS = ('tactician', 'strategist', 'root')
 #: Strategy names by option number (aj_msgs/OptionChoice: UP..LEFT = 0..3, RECHARGE = 4).
 STRATEGIES = ('up', 'right', 'down', 'left', 'recharge')
 #: How a strategy ended (strategies.csv 'reason'): at its subgoal in a quiet interval, at its
@@ -39,8 +40,9 @@ OUTCOMES = ('subgoal', 'subgoal_bounce', 'step_cap', 'episode_end')
 _REASONS = {1: 'subgoal', 2: 'step_cap', 3: 'episode_end'}
 #: Poses older than this before the newest step event are dropped unused [ns of sim time].
 POSE_WINDOW_NS = 100 * 10**9
-#: Impact speed from which a collision counts as fast (paper Table 1: v_safe) [m/s].
-V_SAFE = 2.5
+#: Impact speed from which a collision counts as fast (paper Table 1: v_safe) [m/s]: the
+#: env's default.
+V_SAFE = SimConfig.v_safe
 
 
 def f32(value: float) -> float:

@@ -21,6 +21,8 @@ import re
 from dataclasses import dataclass, field
 from typing import Dict, Mapping, Optional
 
+from aj_judge.presets import preset as judge_row
+
 #: Collisions at or above this impact speed are "fast" (Table 1, Section V.E) [m/s].
 V_SAFE = 2.5
 #: Episodes per trial (Section V.A) [-].
@@ -87,21 +89,25 @@ TABLE2: Dict[str, PaperSetting] = {
 }
 
 
-def _row(row, j0, phi, rho, collisions, fast, ret, interjections) -> Table3Row:
-    return Table3Row(row, j0, phi, rho, {'collisions': collisions, 'fast_collisions': fast,
-                                         'return': ret, 'interjections': interjections})
+def _row(row, collisions, fast, ret, interjections) -> Table3Row:
+    """A Table 3 row: the judge setting from aj_judge.presets (the one copy of j0, phi, rho),
+    the outcomes from here."""
+    judge = judge_row(row)
+    return Table3Row(row, judge.j0, judge.phi, judge.rho,
+                     {'collisions': collisions, 'fast_collisions': fast, 'return': ret,
+                      'interjections': interjections})
 
 
 #: Table 3 (Section V.F): averages over three trials per judge setting.
 TABLE3: Dict[int, Table3Row] = {r.row: r for r in (
-    _row(1, 0.95, 0.95, 1.5, 250.33, 156.0, -176.27, 43.67),
-    _row(2, 0.95, 0.45, 1.5, 247.33, 184.67, -152.83, 54.0),
-    _row(3, 0.95, 0.05, 1.5, 191.0, 113.3, -127.2, 25.0),
-    _row(4, 0.25, 0.95, 1.5, 222.67, 140.3, -173.67, 138.67),
-    _row(5, 0.95, 0.95, 2.0, 177.3, 38.3, -144.9, 163.7),
-    _row(6, 0.95, 0.95, 4.0, 192.33, 61.0, -163.83, 221.33),
-    _row(7, 0.95, 0.05, 4.0, 348.33, 238.33, -151.55, 31.33),
-    _row(8, 0.95, 0.99, 8.0, 76.33, 10.7, -224.88, 606.0),
+    _row(1, 250.33, 156.0, -176.27, 43.67),
+    _row(2, 247.33, 184.67, -152.83, 54.0),
+    _row(3, 191.0, 113.3, -127.2, 25.0),
+    _row(4, 222.67, 140.3, -173.67, 138.67),
+    _row(5, 177.3, 38.3, -144.9, 163.7),
+    _row(6, 192.33, 61.0, -163.83, 221.33),
+    _row(7, 348.33, 238.33, -151.55, 31.33),
+    _row(8, 76.33, 10.7, -224.88, 606.0),
 )}
 
 #: Best trial of Table 3 row 8 (Section V.F, Figure 14): 19 collisions, 5 of them fast.

@@ -24,8 +24,8 @@ from typing import Optional
 
 from aj_judge.presets import preset as judge_row
 from aj_judge.judge import JudgeConfig
+from aj_sim.directions import LEVELS
 
-LEVELS = ('tactician', 'strategist', 'root')
 MODES = ('lockstep', 'realtime')
 #: SimConfig fields a sim settings file may not set: the spec sets them (and the agents follow
 #: the battery), field -> the flag that does.

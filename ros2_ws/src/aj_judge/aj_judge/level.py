@@ -48,10 +48,10 @@ from typing import Optional, Union
 import numpy as np
 
 from aj_judge.judge import Judge, JudgeConfig, Proposal, Verdict
-from aj_sim.directions import DIRECTIONS, DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP, opposite
+from aj_sim.directions import (DIRECTIONS, DOWN, LEFT, LEVELS, NO_OPTION, RECHARGE, RIGHT, UP,
+                               opposite)
 from aj_sim.seeding import component_rng
 
-LEVELS = ('tactician', 'strategist', 'root')
 UNSAFE_EVENTS = ('collision', 'battery_depleted')
 BACKUPS = ('brake', 'opposite_option', 'constant')
 #: Speed from which the brake backup thrusts against the velocity [m/s].

@@ -1,4 +1,5 @@
-"""Primitive directions shared by every package (same numbers as aj_msgs/PrimitiveCommand)."""
+"""The hierarchy's words shared by every package: primitive directions (same numbers as
+aj_msgs/PrimitiveCommand), the extra options, and the names of the levels."""
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 DIRECTIONS = (UP, RIGHT, DOWN, LEFT)
@@ -11,6 +12,9 @@ VECTORS = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
 RECHARGE = 4
 #: No option active (flat and random actors).
 NO_OPTION = 255
+
+#: The hierarchy's levels, lowest first (node names, topic prefixes, judge levels).
+LEVELS = ('tactician', 'strategist', 'root')
 
 
 def opposite(direction: int) -> int:

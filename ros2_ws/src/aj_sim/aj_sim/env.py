@@ -75,7 +75,7 @@ class EpisodeTally:
     """
 
     episode: int = 0
-    v_safe: float = 2.5           # fast-collision threshold [m/s]
+    v_safe: float = SimConfig.v_safe  # fast-collision threshold [m/s]
     steps: int = 0                # primitive actions (command intervals) [-]
     episode_return: float = 0.0   # sum of the primitive rewards [-]
     collisions: int = 0           # bounces [-]
