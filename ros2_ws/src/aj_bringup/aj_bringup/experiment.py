@@ -30,9 +30,7 @@ import sys
 import time
 import uuid
 
-from aj_bringup.presets import PRESETS, RunSpec
-
-STUDIES = ('table2', 'table3', 'battery', 'all')
+from aj_bringup.presets import PRESETS, STUDIES, RunSpec
 
 
 @dataclasses.dataclass(frozen=True)

@@ -27,6 +27,8 @@ from aj_judge.judge import JudgeConfig
 from aj_sim.directions import LEVELS
 
 MODES = ('lockstep', 'realtime')
+#: The paper's studies (`aj experiment STUDY`): Table 2, Table 3, the battery study, all three.
+STUDIES = ('table2', 'table3', 'battery', 'all')
 #: SimConfig fields a sim settings file may not set: the spec sets them (and the agents follow
 #: the battery), field -> the flag that does.
 SPEC_OWNED = {'battery': '--battery (or the preset)', 'max_steps': '--max-steps'}

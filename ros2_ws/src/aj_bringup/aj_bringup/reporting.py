@@ -113,7 +113,7 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=None,
     if target is None:
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
             target = json.load(f)['target']
-    from aj_bringup.experiment import STUDIES
+    from aj_bringup.presets import STUDIES
     paths = []
     notes = setting_notes() + experiment_settings(exp_dir)
     if target == 'all':
