@@ -96,7 +96,7 @@ def main(argv=None):
     jobs = [(args.preset, s, w, k, args.episodes, args.max_steps)
             for s in args.settings for w in worlds for k in args.seeds]
     results = {}
-    from aj_bringup.experiment import run_unordered
+    from aj_bringup.backends import run_unordered
     for job, rows in run_unordered(run_one, jobs, args.workers):
         results.setdefault((job[1], job[2]), []).append((job[3], rows))
     table = []

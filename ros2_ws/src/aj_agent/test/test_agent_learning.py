@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from aj_bringup.batch import run_batch
-from aj_bringup.experiment import run_unordered
+from aj_bringup.backends import run_unordered
 from aj_bringup.presets import RunSpec
 
 WORLDS = Path(__file__).resolve().parents[2] / 'aj_sim' / 'config' / 'worlds'

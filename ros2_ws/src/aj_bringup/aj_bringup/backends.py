@@ -4,7 +4,7 @@ A backend maps a picklable function over trial tasks and yields the results as t
 (`map_unordered`); `aj experiment` and `aj sweep` use it the same way, so a trial's folder does
 not depend on the backend. `make_backend(cluster, workers)`:
 
-* `None`: the local pool of spawned processes (`experiment.run_unordered`);
+* `None`: the local pool of spawned processes (`run_unordered`);
 * `'local:N'`: a Dask LocalCluster of N single-threaded worker processes on 127.0.0.1, no
   dashboard;
 * `'tcp://HOST:PORT'` (or `tls://`): an existing Dask scheduler; its workers must import this
@@ -15,6 +15,7 @@ Dask runs a task again on another worker when its worker dies, and fails it afte
 `distributed.scheduler.allowed-failures` deaths.
 """
 
+import multiprocessing
 import os
 import re
 
@@ -34,6 +35,18 @@ def check_cluster(text: str) -> str:
                      f'tls://HOST:PORT, got {text!r}')
 
 
+def run_unordered(fn, items: list, workers: int):
+    """Yield fn(item) for every item, in the order they finish: in this process for one
+    worker, else in a pool of `workers` spawned processes (fn and items must pickle)."""
+    if workers <= 1:
+        for item in items:
+            yield fn(item)
+        return
+    ctx = multiprocessing.get_context('spawn')
+    with ctx.Pool(workers) as pool:
+        yield from pool.imap_unordered(fn, items)
+
+
 class PoolBackend:
     """The embedded backend: `workers` spawned processes on this machine (one: in-process)."""
 
@@ -42,7 +55,6 @@ class PoolBackend:
         self.name = f'{workers} local workers'
 
     def map_unordered(self, fn, items: list):
-        from aj_bringup.experiment import run_unordered
         yield from run_unordered(fn, items, min(self.workers, max(len(items), 1)))
 
     def close(self) -> None:

@@ -23,7 +23,6 @@ the folder it came from (`same_run_as`), so every study still lists all of its t
 import dataclasses
 import glob
 import json
-import multiprocessing
 import os
 import shutil
 import sys
@@ -84,18 +83,6 @@ def plan(target: str, base: RunSpec, trials: int, out: str) -> list:
                 tasks.append(Task(study, setting, k, trial_spec(spec, k),
                                   os.path.join(root, setting, f'trial_{k}')))
     return tasks
-
-
-def run_unordered(fn, items: list, workers: int):
-    """Yield fn(item) for every item, in the order they finish: in this process for one
-    worker, else in a pool of `workers` spawned processes (fn and items must pickle)."""
-    if workers <= 1:
-        for item in items:
-            yield fn(item)
-        return
-    ctx = multiprocessing.get_context('spawn')
-    with ctx.Pool(workers) as pool:
-        yield from pool.imap_unordered(fn, items)
 
 
 def is_done(task: Task) -> bool:

@@ -107,7 +107,8 @@ def world_stats(world: str, trials: int = 10, episodes: int = 150, seed: int = 1
     `sim_config`: a sim settings file (RunSpec.sim_config). ValueError on a bad world or
     setting; `workers` None: one per core."""
     from aj_bringup.batch import make_env
-    from aj_bringup.experiment import run_unordered, trial_spec
+    from aj_bringup.backends import run_unordered
+    from aj_bringup.experiment import trial_spec
     from aj_bringup.presets import RunSpec
     from aj_sim.world import world_path
     if not isinstance(trials, int) or trials < 1:
