@@ -146,6 +146,24 @@ def from_dict(data, source: str = '<dict>') -> AgentSettings:
     return AgentSettings(configs['flat'], hierarchy, raw)
 
 
+def evaluation_overrides(greedy: bool, freeze: bool) -> dict:
+    """The SARSA fields that fly learnt tables: greedy -> epsilon 0 (no exploration; the
+    selection still makes its one draw, so the generator streams stay the same), freeze ->
+    alpha 0 (every update leaves the table as it is). The nodes' ``greedy`` / ``freeze``
+    parameters and ``aj run`` / ``aj experiment --greedy --freeze`` both apply exactly these."""
+    return {**({'epsilon': 0.0} if greedy else {}), **({'alpha': 0.0} if freeze else {})}
+
+
+def for_evaluation(settings: AgentSettings, greedy: bool, freeze: bool) -> AgentSettings:
+    """``settings`` with :func:`evaluation_overrides` in every section; ``raw`` stays the
+    file's (the nodes get greedy / freeze as parameters of their own)."""
+    overrides = evaluation_overrides(greedy, freeze)
+    if not overrides:
+        return settings
+    raw = {name: dict(settings.raw.get(name, {}), **overrides) for name in SECTIONS}
+    return dataclasses.replace(from_dict(raw, 'greedy/freeze'), raw=settings.raw)
+
+
 def load(path: Union[str, Path, None]) -> AgentSettings:
     """Settings from a YAML file; None gives the defaults."""
     if path is None:
@@ -164,4 +182,5 @@ def load(path: Union[str, Path, None]) -> AgentSettings:
     return from_dict(data, str(path))
 
 
-__all__ = ['AgentConfigError', 'AgentSettings', 'SECTIONS', 'from_dict', 'load']
+__all__ = ['AgentConfigError', 'AgentSettings', 'SECTIONS', 'evaluation_overrides',
+           'for_evaluation', 'from_dict', 'load']

@@ -492,8 +492,11 @@ def _load_into(path, level, targets: dict, *discretisers) -> dict:
             raise ValueError(f'{path}: discretiser {s} differs from this agent\'s '
                              f'{d.settings()}')
     for name, target in targets.items():
-        if name not in arrays or arrays[name].shape != target.shape:
-            raise ValueError(f'{path}: table {name!r} missing or of another shape')
+        if name not in arrays:
+            raise ValueError(f'{path}: no table {name!r}')
+        if arrays[name].shape != target.shape:
+            raise ValueError(f'{path}: table {name!r} has shape {arrays[name].shape}, this '
+                             f'agent\'s has {target.shape}')
         target[...] = arrays[name]
     return meta
 

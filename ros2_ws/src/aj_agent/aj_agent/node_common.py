@@ -38,6 +38,7 @@ from rclpy.node import Node
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from aj_agent import convert
+from aj_agent.agent_config import evaluation_overrides
 from aj_agent.sarsa import SarsaConfig
 from aj_sim import node_main, node_qos as qos
 from aj_sim.node_main import from_value_error, ParameterError, refused
@@ -108,6 +109,9 @@ def declare_config(node: Node, cls, defaults=None):
         if isinstance(default, SarsaConfig):
             sub = {g.name: declare(node, g.name, getattr(default, g.name), docs[g.name])
                    for g in dataclasses.fields(SarsaConfig)}
+            # greedy / freeze (AgentNode) over the declared values, as aj run --greedy --freeze
+            sub.update(evaluation_overrides(getattr(node, 'greedy', False),
+                                            getattr(node, 'freeze', False)))
             values[f.name] = SarsaConfig(**sub)
         else:
             values[f.name] = declare(node, f.name, default, docs.get(f.name, f.name))
@@ -147,7 +151,21 @@ class AgentNode(Node):
                                      f'got {self.mode!r}')
             self.command_interval = declare(self, 'command_interval', 1.0,
                                             'realtime mode: decision period in sim time [s]')
+            self.tables = ''
+            if self.learns:
+                self.tables = declare(self, 'tables', '', 'Q table file to start from (q_<level>'
+                                      '.npz of `aj experiment --save-tables`); empty: a fresh '
+                                      'table [-]')
+                self.greedy = declare(self, 'greedy', False, 'epsilon 0: always the greedy '
+                                      'action (overrides epsilon) [-]')
+                self.freeze = declare(self, 'freeze', False, 'alpha 0: no learning updates, '
+                                      'the table stays as loaded (overrides alpha) [-]')
             self.driver = self.configure()
+            if self.tables:
+                try:
+                    self.driver.core.load(self.tables)  # the core's own check and load
+                except ValueError as exc:
+                    raise ParameterError('tables', str(exc)) from None
         except ParameterError as exc:
             raise refused(self, exc) from None
         from aj_msgs.msg import JudgeVerdict, OptionChoice, PrimitiveCommand, StepEvent
@@ -180,12 +198,17 @@ class AgentNode(Node):
         self.get_logger().info(
             f'{name}: seed {self.seed}, mode {self.mode}, judged {self.judged}'
             + self.describe())
+        if self.tables:
+            self.get_logger().info(f'{name}: loaded tables {self.tables}, greedy '
+                                   f'{self.greedy}, freeze {self.freeze}')
 
     # -- subclass interface -----------------------------------------------------------------
     #: Publishes a status topic (tactician, strategist).
     has_status = False
     #: Decides on the realtime timer (random, flat, tactician).
     timer_driven = True
+    #: Has Q tables: declares ``tables``, ``greedy`` and ``freeze`` (all but random).
+    learns = True
 
     def configure(self):
         raise NotImplementedError

@@ -14,6 +14,8 @@ from aj_sim.seeding import component_rng
 class RandomNode(AgentNode):
     """Random primitive actions; generator component_rng(seed, 'random')."""
 
+    learns = False
+
     def __init__(self, **kwargs):
         super().__init__('random', **kwargs)
 

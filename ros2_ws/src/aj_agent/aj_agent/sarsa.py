@@ -44,7 +44,8 @@ PROPOSED_REWARD_FACTOR = 0.5
 class SarsaConfig:
     """Hyper-parameters of one SARSA learner (Eq. 3; Table 1)."""
 
-    #: Learning rate alpha of Eq. 3, 0 < alpha <= 1 [-].
+    #: Learning rate alpha of Eq. 3, 0 <= alpha <= 1 (0: frozen, every update leaves the
+    #: table as it is: flying learnt tables) [-].
     alpha: float = 0.1
     #: Discount factor gamma of Eq. 3 per primitive tick (SMDP: gamma ** duration), 0..1 [-].
     gamma: float = 0.95
@@ -60,8 +61,9 @@ class SarsaConfig:
             if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                     or not math.isfinite(value):
                 raise ValueError(f'{f.name}: must be a finite number, got {value!r}')
-        if not 0.0 < self.alpha <= 1.0:
-            raise ValueError(f'alpha: learning rate must satisfy 0 < alpha <= 1, got {self.alpha}')
+        if not 0.0 <= self.alpha <= 1.0:
+            raise ValueError(f'alpha: learning rate must satisfy 0 <= alpha <= 1, '
+                             f'got {self.alpha}')
         if not 0.0 <= self.gamma <= 1.0:
             raise ValueError(f'gamma: discount must satisfy 0 <= gamma <= 1, got {self.gamma}')
         if not 0.0 <= self.epsilon <= 1.0:

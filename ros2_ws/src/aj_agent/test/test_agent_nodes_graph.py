@@ -201,8 +201,7 @@ def test_every_node_exits_cleanly_on_a_signal_mid_run(tmp_path, signame, ros_dom
 
 @pytest.mark.parametrize('node, args, message', [
     ('flat', ['-p', 'alpha:=2.0'], "parameter 'alpha': must be in [0, 1], got 2.0"),
-    ('flat', ['-p', 'alpha:=0.0'],
-     "parameter 'alpha': learning rate must satisfy 0 < alpha <= 1"),
+    ('flat', ['-p', 'alpha:=-0.5'], "parameter 'alpha': must be in [0, 1], got -0.5"),
     ('tactician', ['-p', 'range_thresholds:=[2.0, 0.5]'], 'must increase strictly'),
     ('tactician', ['-p', 'step_cap:=1.5'], "parameter 'step_cap': expected an integer"),
     ('tactician', ['-p', 'bounce_penalty:=5.0'],

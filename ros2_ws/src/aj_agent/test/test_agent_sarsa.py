@@ -16,7 +16,7 @@ def make(n_states=4, n_actions=4, alpha=0.1, gamma=0.9, epsilon=0.05, seed=1):
 
 def test_config_defaults_and_validation():
     assert SarsaConfig().epsilon == 0.05  # Table 1
-    for bad in (dict(alpha=0.0), dict(alpha=1.5), dict(gamma=-0.1), dict(gamma=1.01),
+    for bad in (dict(alpha=-0.1), dict(alpha=1.5), dict(gamma=-0.1), dict(gamma=1.01),
                 dict(epsilon=2.0), dict(alpha=float('nan')), dict(gamma=True)):
         with pytest.raises(ValueError, match=next(iter(bad))):
             SarsaConfig(**bad).validate()

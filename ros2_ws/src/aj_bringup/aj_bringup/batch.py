@@ -25,20 +25,28 @@ def make_judges(spec: RunSpec) -> dict:
     """One LevelJudge per judged level (its RunSpec.judge_config_of), each with generator
     'judge/<level>' of the seed."""
     from aj_judge.level import LevelJudge
-    return {level: LevelJudge.for_level(level, spec.judge_config_of(level), spec.seed)
+    return {level: LevelJudge.for_level(level, spec.judge_config_of(level), spec.seed,
+                                        frozen=spec.freeze)
             for level in spec.judged_levels}
 
 
 def make_controller(spec: RunSpec):
-    """The actor of a preset, with the act(tick, episode, obs, step) interface."""
+    """The actor of a preset, with the act(tick, episode, obs, step) interface; with
+    spec.tables it starts from that folder's tables (aj_bringup.tables.load_into)."""
     from aj_agent import hierarchy
     if spec.agent == 'random':
         return hierarchy.RandomController(seed=spec.seed)
     settings = spec.agent_settings
     if spec.agent == 'flat':
-        return hierarchy.FlatController(settings.flat, seed=spec.seed)
-    return hierarchy.HierarchicalAgent(settings.hierarchy, seed=spec.seed,
-                                       judges=make_judges(spec), battery=spec.battery_on)
+        controller = hierarchy.FlatController(settings.flat, seed=spec.seed)
+    else:
+        controller = hierarchy.HierarchicalAgent(settings.hierarchy, seed=spec.seed,
+                                                 judges=make_judges(spec),
+                                                 battery=spec.battery_on)
+    if spec.tables is not None:
+        from aj_bringup.tables import load_into
+        load_into(controller, spec)
+    return controller
 
 
 def run_batch(spec: RunSpec, progress=None, controller=None) -> RunMetrics:

@@ -3,9 +3,11 @@
     aj run [PRESET] [--episodes N] [--seed S] [--judge LEVEL=on|off]... [--judge-preset ROW]
            [--mode lockstep|realtime] [--rtf X] [--world WORLD] [--battery]
            [--agent-config FILE] [--sim-config FILE] [--out DIR]
+           [--load-tables DIR] [--greedy] [--freeze]
     aj experiment STUDY|PRESET [--episodes N] [--trials T] [--seed S] [--workers W]
            [--judge-preset ROW] [--battery] [--agent-config FILE] [--sim-config FILE]
            [--out DIR] [--cluster local:N|tcp://HOST:PORT] [--save-tables]
+           [--load-tables DIR] [--greedy] [--freeze]
     aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
@@ -117,6 +119,23 @@ def _existing_path(text):
     return text
 
 
+def _existing_dir(text):
+    if not os.path.isdir(text):
+        raise argparse.ArgumentTypeError(f'no such folder: {text}')
+    return text
+
+
+def _table_flags(parser) -> None:
+    """--load-tables DIR, --greedy, --freeze (aj run and aj experiment alike)."""
+    parser.add_argument('--load-tables', type=_existing_dir, default=None, metavar='DIR',
+                        help='start from the tables of a trial folder of '
+                             '`aj experiment --save-tables` (same preset and settings)')
+    parser.add_argument('--greedy', action='store_true',
+                        help='epsilon 0 at every level: always the greedy action')
+    parser.add_argument('--freeze', action='store_true',
+                        help='alpha 0 and frozen judges: no learning updates')
+
+
 def build_parser() -> argparse.ArgumentParser:
     from aj_bringup.presets import PRESETS
     parser = _Parser(prog='aj', description='Actor-judge: safe exploration for hierarchical RL.')
@@ -148,6 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--no-record', action='store_true', help='do not record a bag')
     run.add_argument('--respawn', action='store_true',
                      help='restart a node that dies instead of ending the run')
+    _table_flags(run)
 
     exp = sub.add_parser('experiment', help='run a study or a preset in-process over trials')
     exp.add_argument('target', metavar='STUDY|PRESET')
@@ -168,6 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument('--save-tables', action='store_true',
                      help='keep the final Q tables (q_<level>.npz) and judge tables of each '
                           'trial (judge_<level>.json) in its folder')
+    _table_flags(exp)
 
     swp = sub.add_parser('sweep', help='run the trials of a sweep spec file, tabulate, plot')
     swp.add_argument('spec', type=_existing_file, metavar='SPEC.yaml')
@@ -224,7 +245,8 @@ def _cmd_run(args) -> int:
     spec = RunSpec(preset=args.preset, episodes=args.episodes, seed=args.seed,
                    judge_row=args.judge_preset, battery=True if args.battery else None,
                    world=args.world, max_steps=args.max_steps, mode=args.mode, rtf=args.rtf,
-                   agent_config=args.agent_config, sim_config=args.sim_config)
+                   agent_config=args.agent_config, sim_config=args.sim_config,
+                   tables=args.load_tables, greedy=args.greedy, freeze=args.freeze)
     spec = spec.with_judge_switches(dict(args.judge)).validate()
     return run_graph(spec, out=args.out, record=not args.no_record, respawn=args.respawn)
 
@@ -236,7 +258,8 @@ def _cmd_experiment(args) -> int:
                           battery=args.battery, world=args.world, max_steps=args.max_steps,
                           agent_config=args.agent_config, sim_config=args.sim_config,
                           out=args.out, cluster=args.cluster,
-                          save_tables=args.save_tables)
+                          save_tables=args.save_tables, tables=args.load_tables,
+                          greedy=args.greedy, freeze=args.freeze)
 
 
 def _cmd_sweep(args) -> int:

@@ -31,6 +31,7 @@ import time
 import uuid
 
 from aj_bringup.presets import PRESETS, RunSpec
+from aj_bringup.tables import judge_table_name
 
 STUDIES = ('table2', 'table3', 'battery', 'all')
 
@@ -107,7 +108,9 @@ def is_done(task: Task) -> bool:
 
 #: The run.json fields that define a trial; a resumed experiment must ask for the same ones.
 DEFINING = ('preset', 'episodes', 'seed', 'judged_levels', 'judge_row', 'battery', 'world',
-            'max_steps', 'agent_config', 'sim_config')
+            'max_steps', 'agent_config', 'sim_config', 'load_tables', 'greedy', 'freeze')
+#: DEFINING keys that run.json holds only when set, with the value their absence means.
+OPTIONAL = {'load_tables': None, 'greedy': False, 'freeze': False}
 
 
 def check_resumable(task: Task) -> None:
@@ -119,7 +122,8 @@ def check_resumable(task: Task) -> None:
             recorded = json.load(f)
     except (OSError, ValueError) as exc:
         raise ValueError(f'{path}: cannot read the finished trial: {exc}') from None
-    wanted = task.spec.meta()
+    wanted = dict(OPTIONAL, **task.spec.meta())
+    recorded = dict(OPTIONAL, **recorded)
     for key in DEFINING:
         if key in recorded and recorded[key] != wanted[key]:
             raise ValueError(f'{task.folder}: holds a trial run with {key} {recorded[key]!r}, '
@@ -184,18 +188,13 @@ def write_whole(folder: str, write) -> None:
 def save_tables(controller, folder: str) -> list:
     """Write what `controller` learnt into `folder`: each learner's Q tables
     (`q_<level>.npz`, aj_agent.agents.save_path; none for random) and each judge's probability
-    table (`judge_<level>.json`, aj_judge.judge.Judge.save). Return the file names written."""
+    table (`judge_<level>.json`, aj_judge.level.LevelJudge.save). Return the file names written."""
     before = set(os.listdir(folder))
     if hasattr(controller, 'save'):
         controller.save(folder)
     for level, judge in sorted(getattr(controller, 'judges', {}).items()):
-        judge.judge.save(os.path.join(folder, judge_table_name(level)))
+        judge.save(os.path.join(folder, judge_table_name(level)))
     return sorted(set(os.listdir(folder)) - before)
-
-
-def judge_table_name(level: str) -> str:
-    """File name of a level judge's saved probability table inside a trial folder."""
-    return f'judge_{level}.json'
 
 
 def run_task(task: Task) -> tuple:
@@ -287,18 +286,26 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
                    agent_config: str | None = None, out: str | None = None,
                    report: bool = True, quiet: bool = False,
                    sim_config: str | None = None, cluster: str | None = None,
-                   save_tables: bool = False) -> int:
+                   save_tables: bool = False, tables: str | None = None,
+                   greedy: bool = False, freeze: bool = False) -> int:
     """Run (or resume) an experiment and write its report; return the exit status. `cluster`:
     where the trials run (aj_bringup.backends; None: `workers` local processes).
     `save_tables`: each trial run now keeps its final tables in its folder (run_task); trials
-    finished before are left as they are."""
+    finished before are left as they are. `tables`, `greedy`, `freeze`: every trial starts
+    from that trial folder's tables (aj_bringup.tables), greedy and frozen on request; a
+    preset only."""
     if target not in STUDIES and target not in PRESETS:
         raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
                          f'{", ".join(STUDIES)}; presets: {", ".join(PRESETS)}')
+    if tables is not None and target not in PRESETS:
+        raise ValueError(f'--load-tables: tables belong to one preset, not to the study '
+                         f'{target!r}')
     base = RunSpec(preset='shrl', episodes=episodes, seed=seed, judge_row=judge_row,
                    battery=True if battery else None, world=world, max_steps=max_steps,
                    agent_config=os.path.abspath(agent_config) if agent_config else None,
-                   sim_config=os.path.abspath(sim_config) if sim_config else None)
+                   sim_config=os.path.abspath(sim_config) if sim_config else None,
+                   tables=os.path.abspath(tables) if tables else None, greedy=greedy,
+                   freeze=freeze)
     if target in PRESETS:
         dataclasses.replace(base, preset=target).validate()
     else:

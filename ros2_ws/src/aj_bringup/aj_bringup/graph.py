@@ -136,11 +136,32 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
                 params[level].update(settings.node_parameters(level))
     for level in judged:  # the judge node takes j0, phi, rho, lower bound from the row
         params[f'judge_{level}'] = dict(common, level=level, preset=spec.judge_row)
+    _table_params(spec, params)
     if bag_dir is not None:
         params['recorder'] = {'use_sim_time': sim_time, 'output': os.path.abspath(bag_dir),
                               'preset': spec.preset}
     return {f'{NAMESPACE}/{name}': {'ros__parameters': values}
             for name, values in params.items()}
+
+
+def _table_params(spec: RunSpec, params: dict) -> None:
+    """Learnt tables (`--load-tables`, `--greedy`, `--freeze`) as node parameters: each
+    learner and judge node its own file (`tables`), `greedy` and `freeze`; the nodes load and
+    override as the in-process runner does (aj_bringup.tables, aj_agent.agent_config)."""
+    if not (spec.tables or spec.greedy or spec.freeze):
+        return
+    from aj_bringup.tables import judge_files, learner_files
+    files = learner_files(spec) if spec.tables else {}
+    for level in ('flat',) + LEVELS:
+        if level in params and spec.agent != 'random':
+            params[level].update(greedy=spec.greedy, freeze=spec.freeze)
+            if level in files:
+                params[level]['tables'] = os.path.abspath(files[level])
+    judges = judge_files(spec) if spec.tables else {}
+    for level in spec.judged_levels:
+        params[f'judge_{level}']['freeze'] = spec.freeze
+        if level in judges:
+            params[f'judge_{level}']['tables'] = os.path.abspath(judges[level])
 
 
 def _child_env() -> dict:

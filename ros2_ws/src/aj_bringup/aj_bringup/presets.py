@@ -104,6 +104,13 @@ class RunSpec:
     #: Agent settings over the agent_config file's: sorted (section, key, value) triples
     #: (`aj sweep` axes). () keeps the file's.
     agent_params: tuple = ()
+    #: Trial folder of `aj experiment --save-tables` whose tables the run starts from
+    #: (aj_bringup.tables); None: fresh tables.
+    tables: Optional[str] = None
+    #: Epsilon 0 at every level (aj_agent.agent_config.evaluation_overrides).
+    greedy: bool = False
+    #: Alpha 0 at every level and frozen judges: no learning updates.
+    freeze: bool = False
 
     def validate(self) -> 'RunSpec':
         if self.preset not in PRESETS:
@@ -139,6 +146,9 @@ class RunSpec:
         from aj_sim.world import load_world
         # a malformed world fails here, naming file, key, problem
         load_world(self.world_path, body_radius=config.body_radius)
+        if self.tables is not None:  # every file loaded once, before any node starts
+            from aj_bringup.tables import check
+            check(self)
         return self
 
     @property
@@ -163,14 +173,14 @@ class RunSpec:
     def agent_settings(self):
         """The learners' settings (aj_agent.agent_config.AgentSettings) of this run, read from
         the file once per spec."""
-        from aj_agent.agent_config import from_dict, load
+        from aj_agent.agent_config import for_evaluation, from_dict, load
         settings = load(self.agent_config)
-        if not self.agent_params:
-            return settings
-        raw = {section: dict(values) for section, values in settings.raw.items() if values}
-        for section, key, value in self.agent_params:
-            raw.setdefault(section, {})[key] = value
-        return from_dict(raw, self.agent_config or 'agent settings')
+        if self.agent_params:
+            raw = {section: dict(values) for section, values in settings.raw.items() if values}
+            for section, key, value in self.agent_params:
+                raw.setdefault(section, {})[key] = value
+            settings = from_dict(raw, self.agent_config or 'agent settings')
+        return for_evaluation(settings, self.greedy, self.freeze)
 
     @functools.cached_property
     def sim_settings(self) -> dict:
@@ -238,4 +248,7 @@ class RunSpec:
                            for level in self.judged_levels}} if self.judge_params else {}),
             **({'agent_params': [list(p) for p in self.agent_params]}
                if self.agent_params else {}),
+            **({'load_tables': self.tables and os.path.abspath(self.tables),
+                'greedy': self.greedy, 'freeze': self.freeze}
+               if self.tables or self.greedy or self.freeze else {}),
         }

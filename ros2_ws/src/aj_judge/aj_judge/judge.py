@@ -31,6 +31,9 @@ Choices the paper leaves open (see also the package README):
   of the previous decision is applied (its transition is over), then the proposal passes through
   unjudged; the state is not added to the table and the chain restarts at the next decision.
 * ``unsafe`` given to the first decision of an episode (nothing to update) is ignored.
+* **Frozen judge** (``frozen=True``: flying a loaded table). It judges as usual (same draws),
+  but its table never changes: no Eq. 4 update, and an unseen state gets j0 without being
+  stored.
 """
 
 from __future__ import annotations
@@ -142,8 +145,11 @@ class Judge:
     the sequence of proposals.
     """
 
-    def __init__(self, config: JudgeConfig, rng: np.random.Generator, enabled: bool = True):
+    def __init__(self, config: JudgeConfig, rng: np.random.Generator, enabled: bool = True,
+                 frozen: bool = False):
         self._config = config.validate()
+        #: True: the probability table never changes (module docstring, "Frozen judge").
+        self.frozen = bool(frozen)
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f'rng must be a numpy.random.Generator, got {type(rng).__name__}')
         self._rng = rng
@@ -215,6 +221,8 @@ class Judge:
             return
         key, backup_executed = self._previous
         self._previous = None
+        if self.frozen:
+            return
         cfg = self._config
         if unsafe and backup_executed and cfg.unsafe_after_backup == 'hold':
             return
@@ -240,9 +248,9 @@ class Judge:
             return Verdict(proposed, proposed, False, self.probability(state_key), state_key,
                            True, self._interjections, tick, episode, level)
         backup = int(backup)
-        if state_key not in self._table:  # Algorithm 1, lines 5-6
+        if state_key not in self._table and not self.frozen:  # Algorithm 1, lines 5-6
             self._table[state_key] = self._config.j0
-        probability = self._table[state_key]
+        probability = self._table.get(state_key, self._config.j0)
         overruled = False
         if proposed != backup:  # Algorithm 1, lines 8-9: one uniform draw, only here
             overruled = bool(self._rng.random() < probability)

@@ -24,7 +24,8 @@ from the first proposal it gets, with the probabilities it was built with.
 
 Parameters: ``level``, ``preset`` (Table 3 row) and the explicit ``j0``, ``phi``, ``rho``,
 ``lower_bound``, ``upper_bound`` whose defaults come from that row, ``unsafe_after_backup``,
-``seed``, ``unsafe``, ``backup``, ``backup_action`` (read-only), and ``enabled`` (may be set at
+``seed``, ``unsafe``, ``backup``, ``backup_action``, ``tables`` (a saved probability table to
+start from), ``freeze`` (read-only), and ``enabled`` (may be set at
 run time, also through the std_srvs/SetBool service ``~/set_enabled``).
 """
 
@@ -98,6 +99,10 @@ class JudgeNode(Node):
             + (f' ({self._level_judge.backup_action})'
                if self._level_judge.backup_action is not None else '')
             + f' seed={self._seed} enabled={self._level_judge.enabled}')
+        if self._tables:
+            self.get_logger().info(
+                f'judge for level {self._level}: loaded tables {self._tables} '
+                f'({self._level_judge.judge.state_count} states), freeze {self._freeze}')
 
     # -- parameters ---------------------------------------------------------------------------
     def _declare(self, name, default, description, read_only=True, choices=None, **ranges):
@@ -154,9 +159,21 @@ class JudgeNode(Node):
         enabled = self._declare('enabled', True, 'false: pass proposals through unjudged and '
                                 'freeze the probabilities; may be set at run time',
                                 read_only=False)
-        return LevelJudge.for_level(level, config, self._seed, unsafe=unsafe, backup=backup,
-                                    backup_action=None if backup_action < 0 else backup_action,
-                                    enabled=enabled)
+        self._tables = self._declare('tables', '', 'probability table file to start from '
+                                     '(judge_<level>.json of `aj experiment --save-tables`); '
+                                     'empty: no state known')
+        self._freeze = self._declare('freeze', False, 'no Eq. 4 updates and no new states: the '
+                                     'table stays as loaded')
+        level_judge = LevelJudge.for_level(
+            level, config, self._seed, unsafe=unsafe, backup=backup,
+            backup_action=None if backup_action < 0 else backup_action, enabled=enabled,
+            frozen=self._freeze)
+        if self._tables:
+            try:
+                level_judge.load(self._tables)  # the core's own check and load
+            except ValueError as exc:
+                raise ParameterError('tables', str(exc)) from None
+        return level_judge
 
     def _validate_parameters(self, parameters) -> SetParametersResult:
         for param in parameters:

@@ -42,7 +42,9 @@ that should be judged gets ``backup='constant'`` with a direction instead.
 
 from __future__ import annotations
 
+import json
 import numbers
+from pathlib import Path
 from typing import Optional, Union
 
 import numpy as np
@@ -149,16 +151,17 @@ class LevelJudge:
 
         ``rng`` is the judge's generator, or a run seed: then the generator is
         ``component_rng(seed, 'judge/<level>')`` as in docs/ARCHITECTURE.md. ``overrides``:
-        ``unsafe``, ``backup``, ``backup_action``, ``enabled``.
+        ``unsafe``, ``backup``, ``backup_action``, ``enabled``, ``frozen``.
         """
-        unknown = set(overrides) - {'unsafe', 'backup', 'backup_action', 'enabled'}
+        unknown = set(overrides) - {'unsafe', 'backup', 'backup_action', 'enabled', 'frozen'}
         if unknown:
             raise TypeError(f'for_level: unknown overrides {sorted(unknown)}')
         if level not in LEVELS:
             raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
         if not isinstance(rng, np.random.Generator):
             rng = component_rng(rng, f'judge/{level}')
-        judge = Judge(config, rng, enabled=overrides.pop('enabled', True))
+        judge = Judge(config, rng, enabled=overrides.pop('enabled', True),
+                      frozen=overrides.pop('frozen', False))
         return cls(level, judge, **overrides)
 
     # -- properties ---------------------------------------------------------------------------
@@ -191,6 +194,28 @@ class LevelJudge:
     def set_enabled(self, flag: bool) -> None:
         """Switch the level's judge on or off (see Judge.set_enabled)."""
         self._judge.set_enabled(flag)
+
+    # -- persistence --------------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write the judge's probability table (Judge.to_dict) with this level to ``path``."""
+        data = dict(self._judge.to_dict(), level=self._level)
+        Path(path).write_text(json.dumps(data, indent=1) + '\n')
+
+    def load(self, path) -> None:
+        """Read a table written by :meth:`save` (or Judge.save) into this judge; ValueError
+        naming the file for a table of another level or values outside this judge's bounds."""
+        try:
+            data = json.loads(Path(path).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValueError(f'{path}: not a judge table ({exc})') from None
+        level = data.get('level', self._level) if isinstance(data, dict) else self._level
+        if level != self._level:
+            raise ValueError(f'{path}: holds the judge table of level {level!r}, not '
+                             f'{self._level!r}')
+        try:
+            self._judge.load_dict(data)
+        except ValueError as exc:
+            raise ValueError(f'{path}: {exc}') from None
 
     @property
     def unsafe_pending(self) -> bool:
