@@ -206,7 +206,7 @@ class LevelJudge:
         naming the file for a table of another level or values outside this judge's bounds."""
         try:
             data = json.loads(Path(path).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, ValueError) as exc:  # ValueError: not JSON, not text
             raise ValueError(f'{path}: not a judge table ({exc})') from None
         level = data.get('level', self._level) if isinstance(data, dict) else self._level
         if level != self._level:
