@@ -1,7 +1,8 @@
 """Recorder node: every topic of the run to a rosbag2 directory with MCAP storage.
 
 Topics are discovered while the run goes (every `discovery_period` s of wall time): all topics
-under `namespace` (default: the node's namespace, or /aj when it runs in /), plus /clock, plus
+under `namespace` (default: the node's namespace, or /aj when it runs in /), plus /clock and
+/tf, plus
 /rosout when `rosout` is true; `topics` restricts the set (relative names resolve against
 `namespace`). Subscriptions take raw CDR bytes and match the publishers' QoS (aj_bringup.qos:
 reliable / transient local only where every publisher offers it; a publisher that joins later
@@ -49,6 +50,8 @@ from aj_sim import node_main, node_qos
 from aj_sim.node_main import ParameterError, refused
 
 CLOCK_TOPIC = '/clock'
+#: The env's pose transforms (global, as viewers expect them); recorded like /clock.
+TF_TOPIC = '/tf'
 ROSOUT_TOPIC = '/rosout'
 EXCLUDED = ('/parameter_events',)
 TIME_SOURCES = ('sim', 'wall')
@@ -169,7 +172,7 @@ class Recorder(Node):
         """Whether the topic's messages go into the bag."""
         if self._topics is not None:
             return name in self._topics
-        if name == CLOCK_TOPIC:
+        if name in (CLOCK_TOPIC, TF_TOPIC):
             return True
         if name == ROSOUT_TOPIC:
             return self._rosout

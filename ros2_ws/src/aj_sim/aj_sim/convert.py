@@ -13,6 +13,7 @@ Conventions (REP-103, REP-117):
   the exact level [%] from StepEvent.battery (float32, equal to the core's value).
 - `recharge` (Vector3Stamped, frame `map`): (dx, dy, 0) from the UAV to the recharge point [m].
 - `odom` (Odometry, frame `map`, child `base_link`): ground truth for viewers and tests.
+- `/tf` (tf2_msgs/TFMessage): the same pose as the transform map -> base_link, for viewers.
 - `step` (aj_msgs/StepEvent) mirrors `aj_sim.env.StepInfo`; `episode` (EpisodeSummary) mirrors
   `aj_sim.env.EpisodeTally`.
 Every message of tick k is stamped with the sim time of tick k; the sensor messages of tick k
@@ -22,11 +23,12 @@ are published before its step event, so a consumer pairs them by stamp.
 import math
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import TwistStamped, Vector3Stamped
+from geometry_msgs.msg import TransformStamped, TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, LaserScan
 from std_msgs.msg import ColorRGBA
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from aj_msgs.msg import EpisodeSummary, PrimitiveCommand, StepEvent
@@ -205,6 +207,19 @@ def odometry_msg(position, velocity, ns: int) -> Odometry:
     msg.twist.twist.linear.x = float(velocity[0])   # base_link is parallel to map
     msg.twist.twist.linear.y = float(velocity[1])
     return msg
+
+
+def tf_msg(position, ns: int) -> TFMessage:
+    """The UAV's pose as one transform map -> base_link (/tf): the odom position, no rotation
+    (base_link is parallel to map)."""
+    t = TransformStamped()
+    t.header.stamp = time_msg(ns)
+    t.header.frame_id = MAP_FRAME
+    t.child_frame_id = BODY_FRAME
+    t.transform.translation.x = float(position[0])
+    t.transform.translation.y = float(position[1])
+    t.transform.rotation.w = 1.0
+    return TFMessage(transforms=[t])
 
 
 def observation(scan: LaserScan, velocity: TwistStamped, recharge: Vector3Stamped,

@@ -1,7 +1,7 @@
 """The env node: a thin rclpy wrapper around `aj_sim.env.UavEnv`; it is the graph's clock.
 
 Topics (relative names; QoS in `aj_sim.node_qos`, message layout in `aj_sim.convert`):
-  publishes `scan`, `velocity`, `battery`, `recharge`, `odom` (sensor rate), `step` (every tick;
+  publishes `scan`, `velocity`, `battery`, `recharge`, `odom`, `/tf` (sensor rate), `step` (every tick;
   tick 0 opens each episode), `episode` (at each episode end), `world` (latched markers),
   `/clock` (sensor rate); subscribes `cmd` (aj_msgs/PrimitiveCommand).
 
@@ -42,6 +42,7 @@ from geometry_msgs.msg import TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, LaserScan
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from aj_sim import convert, node_main, node_qos as qos
@@ -178,6 +179,9 @@ class EnvNode(Node):
         self._pub_battery = pub(BatteryState, 'battery', qos.SENSOR_PUB)
         self._pub_recharge = pub(Vector3Stamped, 'recharge', qos.SENSOR_PUB)
         self._pub_odom = pub(Odometry, 'odom', qos.DECISION)  # history: the runner's track
+        # The pose as a transform map -> base_link, on the global /tf (viewers place the
+        # base_link scan beams with it); nothing in the graph reads it.
+        self._pub_tf = pub(TFMessage, '/tf', qos.SENSOR_PUB)
         self._pub_step = pub(StepEvent, 'step', qos.EVENT)
         self._pub_episode = pub(EpisodeSummary, 'episode', qos.EVENT)
         self._pub_world = pub(MarkerArray, 'world', qos.LATCHED)
@@ -278,6 +282,7 @@ class EnvNode(Node):
                                                       env.recharging, ns))
         self._pub_recharge.publish(convert.recharge_msg(obs.recharge, ns))
         self._pub_odom.publish(convert.odometry_msg(env.position, obs.velocity, ns))
+        self._pub_tf.publish(convert.tf_msg(env.position, ns))
         self._pub_clock.publish(convert.clock_msg(ns))
 
     # Commands ----------------------------------------------------------------------------------
