@@ -4,7 +4,8 @@ The layout (aj_bringup/config/foxglove/aj_layout.json) is walked for every strin
 with '/': topic names (the 3D panel's topic keys, RawMessages' topicPath) and message paths
 ('/aj/velocity.twist.linear.x', a topic then a field path). A short real graph run is
 recorded; every topic must be in its bag with messages, and every field path must resolve on a
-message of that topic as the bag decodes it.
+message of that topic as the bag decodes it. The bag also holds /tf (map -> base_link at every
+odom pose), which the 3D panel needs for the base_link range beams.
 """
 
 import json
@@ -97,3 +98,22 @@ def test_every_layout_topic_is_in_a_recorded_run(tmp_path, ros_domain):
             for name in fields:
                 assert hasattr(value, name), f'{topic}: no field {".".join(fields)}'
                 value = getattr(value, name)
+
+    # The 3D panel places the base_link beams in map through /tf: the env's pose, one
+    # transform map -> base_link per odom message, at the same stamp and position.
+    assert '/tf' in topics and topics['/tf'].count > 0, sorted(topics)
+    poses, transforms = {}, {}
+    for msg in read_bag(bag, topics={'/tf', '/aj/odom'}):
+        if msg.topic == '/aj/odom':
+            stamp = msg.message.header.stamp
+            p = msg.message.pose.pose.position
+            poses.setdefault((stamp.sec, stamp.nanosec), []).append((p.x, p.y))
+        else:
+            for t in msg.message.transforms:
+                assert (t.header.frame_id, t.child_frame_id) == ('map', 'base_link')
+                assert (t.transform.rotation.w, t.transform.translation.z) == (1.0, 0.0)
+                transforms.setdefault((t.header.stamp.sec, t.header.stamp.nanosec), []).append(
+                    (t.transform.translation.x, t.transform.translation.y))
+    assert len(transforms) > 10
+    for stamp, positions in transforms.items():  # keep-last writer: a subset, never another
+        assert set(positions) <= set(poses.get(stamp, ())), stamp

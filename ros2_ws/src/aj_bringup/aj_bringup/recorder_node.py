@@ -2,8 +2,7 @@
 
 Topics are discovered while the run goes (every `discovery_period` s of wall time): all topics
 under `namespace` (default: the node's namespace, or /aj when it runs in /), plus /clock and
-/tf, plus
-/rosout when `rosout` is true; `topics` restricts the set (relative names resolve against
+/tf, plus /rosout when `rosout` is true; `topics` restricts the set (relative names resolve against
 `namespace`). Subscriptions take raw CDR bytes and match the publishers' QoS (aj_bringup.qos:
 reliable / transient local only where every publisher offers it; a publisher that joins later
 with weaker QoS makes the recorder resubscribe).
