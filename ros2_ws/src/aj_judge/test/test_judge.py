@@ -354,3 +354,18 @@ def test_verdict_is_frozen():
     assert isinstance(verdict, Verdict)
     with pytest.raises(dataclasses.FrozenInstanceError):
         verdict.judged = RIGHT
+
+
+def test_a_frozen_judge_judges_but_never_changes_its_table():
+    """Frozen (flying a loaded table): the same draws and verdicts as a live judge on the first
+    decision, but no Eq. 4 update and no new state."""
+    live = Judge(JudgeConfig(), np.random.default_rng(4))
+    frozen = Judge(JudgeConfig(), np.random.default_rng(4), frozen=True)
+    frozen.load_dict({'probabilities': {'s': 0.5}})
+    for judge in (live, frozen):
+        judge.judge('s', 1, 0, False)
+        judge.judge('t', 1, 0, True)   # unsafe: 's' would be punished
+        judge.end_episode(False)
+    assert frozen.probabilities() == {'s': 0.5}
+    assert 't' not in frozen and frozen.probability('t') == JudgeConfig().j0
+    assert live.probabilities()['s'] != JudgeConfig().j0 and 't' in live
