@@ -5,8 +5,9 @@ at ``q_init`` (default 0: optimistic here, since every reward of the task is <= 
 actions look best and the learner tries every action of a state before it repeats one; a
 negative ``q_init`` near -1 / (1 - gamma), the value of wandering for ever, makes untried
 actions look as bad as that, so the learner keeps to what it has tried and explores only with
-epsilon -- measured in docs/design-notes.md, "Hierarchy" and "Learning"; the agents set -20 and -30). The learner
-draws only from the generator it was given:
+epsilon -- measured in docs/design-notes.md, "Hierarchy" and "Learning"; the agents set -100
+(flat, strategist) and -30 (tactician)). The learner draws only from the generator it was
+given:
 
 * :meth:`Sarsa.select` makes one ``rng.random()`` draw (explore or not), then either one
   ``rng.integers(n_actions)`` draw (explore: uniform over all actions) or, when several actions

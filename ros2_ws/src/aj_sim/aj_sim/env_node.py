@@ -1,9 +1,9 @@
 """The env node: a thin rclpy wrapper around `aj_sim.env.UavEnv`; it is the graph's clock.
 
 Topics (relative names; QoS in `aj_sim.node_qos`, message layout in `aj_sim.convert`):
-  publishes `scan`, `velocity`, `battery`, `recharge`, `odom`, `/tf` (sensor rate), `step` (every tick;
-  tick 0 opens each episode), `episode` (at each episode end), `world` (latched markers),
-  `/clock` (sensor rate); subscribes `cmd` (aj_msgs/PrimitiveCommand).
+  publishes `scan`, `velocity`, `battery`, `recharge`, `odom`, `/tf` (sensor rate), `step`
+  (every tick; tick 0 opens each episode), `episode` (at each episode end), `world` (latched
+  markers), `/clock` (sensor rate); subscribes `cmd` (aj_msgs/PrimitiveCommand).
 
 Time: every stamp is sim time, from the env's clock, monotonic across episodes (episode i starts
 where episode i-1 ended). The node itself runs on wall/steady time (its timers never depend on
