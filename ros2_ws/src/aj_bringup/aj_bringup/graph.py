@@ -373,12 +373,7 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
         bag_dir = os.path.join(run_dir, 'bag') if out else os.path.join('bags', name)
         if os.path.exists(bag_dir):
             raise ValueError(f'--out: {bag_dir} exists already; choose another folder')
-    os.makedirs(run_dir, exist_ok=True)
-    params_file = os.path.abspath(os.path.join(run_dir, 'params.yaml'))
-    specs = graph_nodes(spec, params_file, bag_dir, respawn)
-    subscribers = step_subscriber_count(specs)
-    with open(params_file, 'w') as f:
-        yaml.safe_dump(graph_params(spec, bag_dir, subscribers), f, sort_keys=True)
+    specs = prepare_graph(spec, run_dir, bag_dir, respawn)
     group = NodeGroup(specs, os.path.join(run_dir, 'logs'), env=_child_env())
     stream.write(f'aj run {spec.preset}: {spec.episodes} episodes, seed {spec.seed}, '
                  f'{spec.mode}, judges: {", ".join(spec.judged_levels) or "none"}; '
@@ -431,10 +426,25 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
     return status
 
 
-def step_subscriber_count(specs: list) -> int:
+def prepare_graph(spec: RunSpec, run_dir: str, bag_dir: str | None, respawn: bool = False,
+                  runner: bool = True) -> list:
+    """Create `run_dir`, write its parameter file (`params.yaml`) and return the NodeSpecs of
+    the run: what `aj run` starts and what `launch/shrl.launch.py` hands to ros2 launch.
+    `runner`: the env also waits for the runner's step subscription (False under ros2 launch,
+    where there is no runner)."""
+    os.makedirs(run_dir, exist_ok=True)
+    params_file = os.path.abspath(os.path.join(run_dir, 'params.yaml'))
+    specs = graph_nodes(spec, params_file, bag_dir, respawn)
+    subscribers = step_subscriber_count(specs, runner)
+    with open(params_file, 'w') as f:
+        yaml.safe_dump(graph_params(spec, bag_dir, subscribers), f, sort_keys=True)
+    return specs
+
+
+def step_subscriber_count(specs: list, runner: bool = True) -> int:
     """Subscribers of `step` the env waits for before the first episode: every agent and
-    judge node, the recorder and the runner itself."""
-    return sum(1 for s in specs if s.name != 'env') + 1
+    judge node, the recorder and (``runner``) the runner itself."""
+    return sum(1 for s in specs if s.name != 'env') + int(runner)
 
 
 def _catch_up(runner: Runner, group: NodeGroup, bag_dir: str | None) -> None:
