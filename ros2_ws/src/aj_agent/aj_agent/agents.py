@@ -769,8 +769,8 @@ class Strategist:
     def _learn(self, s2, a2, terminal=False) -> None:
         R, duration = self._pending
         s, executed, proposed = self._last
-        if executed not in DIRECTIONS:  # a judge substituted a non-table option
-            executed, R = proposed, 0.5 * R
+        if executed not in DIRECTIONS:  # a judge substituted a non-table option (RECHARGE)
+            executed = None
         self.table.learn(s, executed, proposed, R, s2, a2, terminal=terminal,
                          duration=duration)
 

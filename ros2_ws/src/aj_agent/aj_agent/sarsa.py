@@ -173,18 +173,21 @@ class Sarsa:
         sa = s * self.n_actions + a  # q[s, a]
         q[sa] += alpha * (r + self._gamma ** duration * self.value(s2) - q[sa])
 
-    def learn(self, s: int, executed: int, proposed: int, r: float, s2: int,
+    def learn(self, s: int, executed: Optional[int], proposed: int, r: float, s2: int,
               a2: Optional[int], terminal: bool = False, duration: int = 1) -> None:
-        """Update with judge feedback (paper Section III.A).
+        """Eq. 3 with judge feedback (paper Section III.A): the one update every learner calls.
 
         The executed action gets reward r; when a judge replaced the proposal, the proposed
         action also gets 0.5 * r; both bootstrap on the next proposed action a2 (gamma **
-        duration for an option). ``a2=None`` with ``terminal=False`` means truncated (greedy
-        bootstrap). Executed first, then proposed.
+        duration for an option). ``executed=None``: the judge executed something that has no
+        entry in this table (the strategist's RECHARGE), so only the proposed action learns,
+        with 0.5 * r. ``a2=None`` with ``terminal=False`` means truncated (greedy bootstrap).
+        Executed first, then proposed.
         """
         if self.greedy:
             return
-        for action, reward in ((executed, r), (proposed, PROPOSED_REWARD_FACTOR * r)):
+        pairs = ((executed, r), (proposed, PROPOSED_REWARD_FACTOR * r))
+        for action, reward in pairs if executed is not None else pairs[1:]:
             if terminal:
                 self.smdp_update(s, action, reward, duration, s2, 0, terminal=True)
             elif a2 is None:

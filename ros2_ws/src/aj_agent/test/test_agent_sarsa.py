@@ -64,6 +64,15 @@ def test_judge_feedback_updates_executed_with_r_and_proposed_with_half_r():
     assert np.count_nonzero(plain.q[1]) == 1
 
 
+def test_an_executed_action_outside_the_table_leaves_only_the_proposed_with_half_r():
+    """executed=None (the strategist's RECHARGE put in by a judge): one update, 0.5 * r."""
+    learner = make(alpha=0.1, gamma=0.9)
+    learner.q[2, 0] = 3.0
+    learner.learn(1, executed=None, proposed=1, r=-10.0, s2=2, a2=0, duration=1)
+    assert learner.q[1, 1] == pytest.approx(0.1 * (-5.0 + 0.9 * 3.0))
+    assert np.count_nonzero(learner.q[1]) == 1
+
+
 def test_truncated_update_bootstraps_on_the_greedy_value():
     learner = make(alpha=0.5, gamma=0.9)
     learner.q[2] = [1.0, 5.0, -2.0, 0.0]
