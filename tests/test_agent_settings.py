@@ -78,3 +78,20 @@ def test_experiment_report_lists_the_settings_it_ran_with(tmp_path):
     assert ('tactician: bounce_subgoal True, frame world, q_init 0.0, stationary_along False'
             in report)
     assert 'Step cap of this experiment:** 200' in report
+
+
+@pytest.mark.graph
+def test_the_judge_feedback_factor_is_a_key_in_process_and_in_the_graph(tmp_path, ros_domain):
+    """`proposed_factor` (the paper's 0.5 for an overruled proposal) set to 0 for the judged
+    tactician: the graph equals in-process, and the run differs from the default's."""
+    settings = tmp_path / 'feedback.yaml'
+    settings.write_text('tactician: {proposed_factor: 0.0}\n')
+    graph_equals_batch(tmp_path, '--agent-config', str(settings), 'episodes.csv')
+
+
+def test_a_feedback_factor_out_of_range_is_one_error_line(tmp_path):
+    bad = tmp_path / 'agents.yaml'
+    bad.write_text('tactician: {proposed_factor: 1.5}\n')
+    out = aj('experiment', 'shrl', '--agent-config', str(bad), '--episodes', '1')
+    assert out.returncode == 2, out.stdout + out.stderr
+    assert 'proposed_factor: must satisfy 0 <= proposed_factor <= 1, got 1.5' in out.stderr

@@ -54,6 +54,9 @@ class SarsaConfig:
     epsilon: float = 0.05
     #: Initial value of every Q entry (0: optimistic for this task's rewards <= 0) [-].
     q_init: float = 0.0
+    #: Judge feedback: the proposed action that a judge overruled learns with this factor
+    #: times the executed action's reward (paper Section III.A: 0.5), 0..1 [-].
+    proposed_factor: float = PROPOSED_REWARD_FACTOR
 
     def validate(self) -> 'SarsaConfig':
         """Raise ValueError naming the offending field; return self when valid."""
@@ -69,6 +72,9 @@ class SarsaConfig:
             raise ValueError(f'gamma: discount must satisfy 0 <= gamma <= 1, got {self.gamma}')
         if not 0.0 <= self.epsilon <= 1.0:
             raise ValueError(f'epsilon: must satisfy 0 <= epsilon <= 1, got {self.epsilon}')
+        if not 0.0 <= self.proposed_factor <= 1.0:
+            raise ValueError(f'proposed_factor: must satisfy 0 <= proposed_factor <= 1, '
+                             f'got {self.proposed_factor}')
         return self
 
 
@@ -100,6 +106,7 @@ class Sarsa:
         self._alpha = float(config.alpha)
         self._gamma = float(config.gamma)
         self._epsilon = float(config.epsilon)
+        self._proposed_factor = float(config.proposed_factor)
 
     # -- policy -------------------------------------------------------------------------------
     def greedy_action(self, s: int, allowed: Optional[Sequence[int]] = None) -> int:
@@ -178,15 +185,16 @@ class Sarsa:
         """Eq. 3 with judge feedback (paper Section III.A): the one update every learner calls.
 
         The executed action gets reward r; when a judge replaced the proposal, the proposed
-        action also gets 0.5 * r; both bootstrap on the next proposed action a2 (gamma **
-        duration for an option). ``executed=None``: the judge executed something that has no
-        entry in this table (the strategist's RECHARGE), so only the proposed action learns,
-        with 0.5 * r. ``a2=None`` with ``terminal=False`` means truncated (greedy bootstrap).
+        action also gets ``proposed_factor`` * r (0.5); both bootstrap on the next proposed
+        action a2 (gamma ** duration for an option). ``executed=None``: the judge executed
+        something that has no entry in this table (the strategist's RECHARGE), so only the
+        proposed action learns, with ``proposed_factor`` * r. ``a2=None`` with
+        ``terminal=False`` means truncated (greedy bootstrap).
         Executed first, then proposed.
         """
         if self.greedy:
             return
-        pairs = ((executed, r), (proposed, PROPOSED_REWARD_FACTOR * r))
+        pairs = ((executed, r), (proposed, self._proposed_factor * r))
         for action, reward in pairs if executed is not None else pairs[1:]:
             if terminal:
                 self.smdp_update(s, action, reward, duration, s2, 0, terminal=True)

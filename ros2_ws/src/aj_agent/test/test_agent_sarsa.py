@@ -73,6 +73,16 @@ def test_an_executed_action_outside_the_table_leaves_only_the_proposed_with_half
     assert np.count_nonzero(learner.q[1]) == 1
 
 
+def test_the_feedback_factor_is_a_setting():
+    learner = Sarsa(4, 4, SarsaConfig(0.1, 0.9, 0.05, proposed_factor=0.25),
+                    np.random.default_rng(1))
+    learner.q[2, 0] = 3.0
+    learner.learn(1, executed=3, proposed=1, r=-10.0, s2=2, a2=0)
+    assert learner.q[1, 1] == pytest.approx(0.1 * (-2.5 + 0.9 * 3.0))
+    with pytest.raises(ValueError, match='proposed_factor: must satisfy'):
+        SarsaConfig(proposed_factor=-0.1).validate()
+
+
 def test_truncated_update_bootstraps_on_the_greedy_value():
     learner = make(alpha=0.5, gamma=0.9)
     learner.q[2] = [1.0, 5.0, -2.0, 0.0]
