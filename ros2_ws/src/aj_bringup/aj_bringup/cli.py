@@ -2,11 +2,11 @@
 
     aj run [PRESET] [--episodes N] [--seed S] [--judge LEVEL=on|off]... [--judge-preset ROW]
            [--mode lockstep|realtime] [--rtf X] [--world WORLD] [--battery]
-           [--agent-config FILE] [--sim-config FILE] [--out DIR]
+           [--agent-config FILE] [--sim-config FILE] [--judge-config FILE] [--out DIR]
            [--load-tables DIR] [--greedy] [--freeze]
     aj experiment STUDY|PRESET [--episodes N] [--trials T] [--seed S] [--workers W]
            [--judge-preset ROW] [--battery] [--agent-config FILE] [--sim-config FILE]
-           [--out DIR] [--cluster local:N|tcp://HOST:PORT] [--save-tables]
+           [--judge-config FILE] [--out DIR] [--cluster local:N|tcp://HOST:PORT] [--save-tables]
            [--load-tables DIR] [--greedy] [--freeze]
     aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
     aj report PATH [--out DIR]
@@ -26,6 +26,8 @@ import sys
 
 EXIT_USAGE = 2
 SIM_CONFIG_HELP = 'physics settings (YAML mapping of SimConfig fields, e.g. {drag: 0.198})'
+JUDGE_CONFIG_HELP = ('judge settings (YAML: per judged level, JudgeConfig fields and unsafe, '
+                     'unsafe_speed, backup, backup_action, e.g. tactician: {backup: brake})')
 
 
 class UsageError(Exception):
@@ -163,6 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help='agent settings (YAML: flat/tactician/strategist/root sections)')
     run.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
                      help=SIM_CONFIG_HELP)
+    run.add_argument('--judge-config', type=_existing_file, default=None, metavar='FILE',
+                     help=JUDGE_CONFIG_HELP)
     run.add_argument('--out', default=None, help='run folder (bag in OUT/bag/)')
     run.add_argument('--no-record', action='store_true', help='do not record a bag')
     run.add_argument('--respawn', action='store_true',
@@ -183,6 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help='agent settings (YAML: flat/tactician/strategist/root sections)')
     exp.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
                      help=SIM_CONFIG_HELP)
+    exp.add_argument('--judge-config', type=_existing_file, default=None, metavar='FILE',
+                     help=JUDGE_CONFIG_HELP)
     exp.add_argument('--out', default=None)
     exp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
     exp.add_argument('--save-tables', action='store_true',
@@ -246,7 +252,8 @@ def _cmd_run(args) -> int:
                    judge_row=args.judge_preset, battery=True if args.battery else None,
                    world=args.world, max_steps=args.max_steps, mode=args.mode, rtf=args.rtf,
                    agent_config=args.agent_config, sim_config=args.sim_config,
-                   tables=args.load_tables, greedy=args.greedy, freeze=args.freeze)
+                   tables=args.load_tables, greedy=args.greedy, freeze=args.freeze,
+                   judge_file=args.judge_config)
     spec = spec.with_judge_switches(dict(args.judge)).validate()
     return run_graph(spec, out=args.out, record=not args.no_record, respawn=args.respawn)
 
@@ -259,7 +266,8 @@ def _cmd_experiment(args) -> int:
                           agent_config=args.agent_config, sim_config=args.sim_config,
                           out=args.out, cluster=args.cluster,
                           save_tables=args.save_tables, tables=args.load_tables,
-                          greedy=args.greedy, freeze=args.freeze)
+                          greedy=args.greedy, freeze=args.freeze,
+                          judge_config=args.judge_config)
 
 
 def _cmd_sweep(args) -> int:

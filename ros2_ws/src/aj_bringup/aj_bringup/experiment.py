@@ -272,16 +272,21 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
                    report: bool = True, quiet: bool = False,
                    sim_config: str | None = None, cluster: str | None = None,
                    save_tables: bool = False, tables: str | None = None,
-                   greedy: bool = False, freeze: bool = False) -> int:
+                   greedy: bool = False, freeze: bool = False,
+                   judge_config: str | None = None) -> int:
     """Run (or resume) an experiment and write its report; return the exit status. `cluster`:
     where the trials run (aj_bringup.backends; None: `workers` local processes).
     `save_tables`: each trial run now keeps its final tables in its folder (run_task); trials
     finished before are left as they are. `tables`, `greedy`, `freeze`: every trial starts
     from that trial folder's tables (aj_bringup.tables), greedy and frozen on request; a
-    preset only."""
+    preset only. `judge_config`: the judge settings file (RunSpec.judge_file); a preset
+    only."""
     if target not in STUDIES and target not in PRESETS:
         raise ValueError(f'experiment: unknown study or preset {target!r}; studies: '
                          f'{", ".join(STUDIES)}; presets: {", ".join(PRESETS)}')
+    if judge_config is not None and target not in PRESETS:
+        raise ValueError(f'--judge-config: judge settings belong to one preset\'s judges, not '
+                         f'to the study {target!r}')
     if tables is not None and target not in PRESETS:
         raise ValueError(f'--load-tables: tables belong to one preset, not to the study '
                          f'{target!r}')
@@ -290,7 +295,8 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
                    agent_config=os.path.abspath(agent_config) if agent_config else None,
                    sim_config=os.path.abspath(sim_config) if sim_config else None,
                    tables=os.path.abspath(tables) if tables else None, greedy=greedy,
-                   freeze=freeze)
+                   freeze=freeze,
+                   judge_file=os.path.abspath(judge_config) if judge_config else None)
     if target in PRESETS:
         dataclasses.replace(base, preset=target).validate()
     else:

@@ -12,6 +12,7 @@ node that dies (name, exit code, last log lines), and on Ctrl-C stops every node
 recorder last so the bag keeps everything the others said.
 """
 
+import dataclasses
 import os
 import signal
 import sys
@@ -136,6 +137,12 @@ def graph_params(spec: RunSpec, bag_dir: str | None, step_subscribers: int) -> d
                 params[level].update(settings.node_parameters(level))
     for level in judged:  # the judge node takes j0, phi, rho, lower bound from the row
         params[f'judge_{level}'] = dict(common, level=level, preset=spec.judge_row)
+        if spec.judge_settings.get(level):  # and the judge settings over it, all of them
+            params[f'judge_{level}'].update(dataclasses.asdict(spec.judge_config_of(level)))
+            options = spec.judge_options_of(level)
+            if options.get('backup_action', 0) is None:
+                options['backup_action'] = -1  # the node's "none / level default"
+            params[f'judge_{level}'].update(options)
     _table_params(spec, params)
     if bag_dir is not None:
         params['recorder'] = {'use_sim_time': sim_time, 'output': os.path.abspath(bag_dir),

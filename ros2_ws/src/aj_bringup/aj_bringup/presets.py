@@ -27,6 +27,10 @@ from aj_judge.judge import JudgeConfig
 from aj_sim.directions import LEVELS
 
 MODES = ('lockstep', 'realtime')
+#: LevelJudge options a judge settings file may set beside the JudgeConfig fields.
+JUDGE_OPTIONS = ('unsafe', 'unsafe_speed', 'backup', 'backup_action')
+#: Every key of a judged level in a judge settings file.
+JUDGE_KEYS = tuple(f.name for f in dataclasses.fields(JudgeConfig)) + JUDGE_OPTIONS
 #: The paper's studies (`aj experiment STUDY`): Table 2, Table 3, the battery study, all three.
 STUDIES = ('table2', 'table3', 'battery', 'all')
 #: SimConfig fields a sim settings file may not set: the spec sets them (and the agents follow
@@ -100,9 +104,12 @@ class RunSpec:
     #: Physics settings file (YAML mapping of SimConfig fields, aj_sim.config.load_overrides);
     #: None: the env's defaults. Its battery and step cap are the spec's own (SPEC_OWNED).
     sim_config: Optional[str] = None
-    #: JudgeConfig fields over the judge_row's, per level: sorted (level, field, value) triples
-    #: (`aj sweep` axes; in-process runs only). () keeps the row.
+    #: JudgeConfig fields (or JUDGE_OPTIONS) over the judge_row's and the judge file's, per
+    #: level: sorted (level, field, value) triples (`aj sweep` axes). () keeps them.
     judge_params: tuple = ()
+    #: Judge settings file (`--judge-config`, YAML): per judged level a mapping of JudgeConfig
+    #: fields and the level's options (JUDGE_OPTIONS); judge_params go over it. None: none.
+    judge_file: Optional[str] = None
     #: Agent settings over the agent_config file's: sorted (section, key, value) triples
     #: (`aj sweep` axes). () keeps the file's.
     agent_params: tuple = ()
@@ -128,12 +135,7 @@ class RunSpec:
             if self.agent != 'hrl' and self.judges:
                 raise ValueError(f'judge: the {self.preset} actor has no hierarchy levels to judge')
         judge_row(self.judge_row)  # raises ValueError for rows outside 1..8
-        for level, name, _ in self.judge_params:
-            if level not in self.judged_levels:
-                raise ValueError(f'judge.{level}.{name}: the run has no judge at the {level} '
-                                 f'level (judged: {", ".join(self.judged_levels) or "none"})')
-        for level in self.judged_levels:
-            self.judge_config_of(level)
+        self._check_judges()
         if self.max_steps is not None and (not isinstance(self.max_steps, int)
                                            or self.max_steps < 1):
             raise ValueError(f'max_steps: must be a positive integer, got {self.max_steps!r}')
@@ -212,20 +214,64 @@ class RunSpec:
     def judge_config(self) -> JudgeConfig:
         return judge_row(self.judge_row)
 
+    def _check_judges(self) -> None:
+        """Build each judged level's judge once: ValueError naming the file (if any) and
+        `judge.<level>.<key>` for a bad setting."""
+        from aj_judge.level import LevelJudge
+        where = f'{self.judge_file}: ' if self.judge_file else ''
+        try:
+            self.judge_settings  # a level that is not judged, or an unknown key
+            for level in self.judged_levels:
+                try:
+                    LevelJudge.for_level(level, self.judge_config_of(level), 0,
+                                         **self.judge_options_of(level))
+                except (TypeError, ValueError) as exc:
+                    text = str(exc)
+                    raise ValueError(text if text.startswith('judge.')
+                                     else f'judge.{level}.{text}') from None
+        except ValueError as exc:
+            text = str(exc)
+            raise ValueError(text if not where or text.startswith(where)
+                             else where + text) from None
+
+    @functools.cached_property
+    def judge_settings(self) -> dict:
+        """{level: {key: value}} of the judge file with the judge_params over it, read once per
+        spec; ValueError naming the file (or `judge.<level>.<key>`) for a bad one."""
+        settings = {}
+        if self.judge_file is not None:
+            settings = _read_judge_file(self.judge_file)
+        for level, name, value in self.judge_params:
+            settings.setdefault(level, {})[name] = value
+        for level, values in settings.items():
+            if level not in self.judged_levels:
+                where = f'{self.judge_file}: ' if self.judge_file else ''
+                key = f'judge.{level}.{next(iter(values))}' if values else f'judge.{level}'
+                raise ValueError(f'{where}{key}: the run has no judge at the {level} level '
+                                 f'(judged: {", ".join(self.judged_levels) or "none"})')
+            for name in values:
+                if name not in JUDGE_KEYS:
+                    raise ValueError(f'judge.{level}.{name}: unknown; one of '
+                                     f'{", ".join(JUDGE_KEYS)}')
+        return settings
+
     def judge_config_of(self, level: str) -> JudgeConfig:
-        """The judge of `level`: the judge_row's with this level's judge_params; ValueError
+        """The judge of `level`: the judge_row's with this level's judge settings; ValueError
         naming `judge.<level>.<field>` for a value out of its range."""
-        fields = {name: value for lvl, name, value in self.judge_params if lvl == level}
+        fields = {name: value for name, value in self.judge_settings.get(level, {}).items()
+                  if name not in JUDGE_OPTIONS}
         if not fields:
             return self.judge_config
-        known = {f.name for f in dataclasses.fields(JudgeConfig)}
-        for name in fields:
-            if name not in known:
-                raise ValueError(f'judge.{level}.{name}: unknown; one of {", ".join(known)}')
         try:
             return dataclasses.replace(self.judge_config, **fields).validate()
-        except ValueError as exc:
+        except (ValueError, TypeError) as exc:
             raise ValueError(f'judge.{level}.{exc}') from None
+
+    def judge_options_of(self, level: str) -> dict:
+        """The LevelJudge options (JUDGE_OPTIONS) the judge settings give `level` ({}: the
+        level's defaults)."""
+        return {name: value for name, value in self.judge_settings.get(level, {}).items()
+                if name in JUDGE_OPTIONS}
 
     def with_judge_switches(self, switches: dict) -> 'RunSpec':
         """Apply `--judge LEVEL=on|off` switches to the preset's judged levels."""
@@ -246,11 +292,37 @@ class RunSpec:
                              else None),
             'sim_config': dict(self.sim_settings) if self.sim_config else None,
             'v_safe': self.sim.v_safe,
-            **({'judges': {level: dataclasses.asdict(self.judge_config_of(level))
-                           for level in self.judged_levels}} if self.judge_params else {}),
+            **({'judges': {level: {**dataclasses.asdict(self.judge_config_of(level)),
+                                   **self.judge_options_of(level)}
+                           for level in self.judged_levels}}
+               if self.judge_params or self.judge_file else {}),
+            **({'judge_config': self.judge_settings} if self.judge_file else {}),
             **({'agent_params': [list(p) for p in self.agent_params]}
                if self.agent_params else {}),
             **({'load_tables': self.tables and os.path.abspath(self.tables),
                 'greedy': self.greedy, 'freeze': self.freeze}
                if self.tables or self.greedy or self.freeze else {}),
         }
+
+
+def _read_judge_file(path: str) -> dict:
+    """{level: {key: value}} of a `--judge-config` YAML file; ValueError naming the file."""
+    import yaml
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except OSError as exc:
+        raise ValueError(f'{path}: cannot read: {exc.strerror or exc}') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        raise ValueError(f'{path}: not valid YAML'
+                         + (f' (line {mark.line + 1})' if mark is not None else '')) from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict) or not all(isinstance(v, dict) for v in data.values()):
+        raise ValueError(f'{path}: expected a mapping of level -> {{key: value}}, e.g. '
+                         f'tactician: {{backup: opposite_option}}')
+    for level in data:
+        if level not in LEVELS:
+            raise ValueError(f'{path}: unknown level {level!r}; one of {", ".join(LEVELS)}')
+    return {level: dict(values) for level, values in data.items()}

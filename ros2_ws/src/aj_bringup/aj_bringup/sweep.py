@@ -5,7 +5,8 @@ sim settings files), `seeds` trials per point and `axes`: setting key -> a list 
 grid axis) or `{uniform: [low, high]}` / `{log_uniform: [low, high]}` (a continuous axis,
 sampled `sampling.samples` times by `sampling.method` random or lhs, seeded by `sampling.seed`).
 The points are the grid's product times the samples, in the spec's order. Axis keys:
-`judge.<level>.<field>` and `judge.<field>` (every judged level; JudgeConfig fields),
+`judge.<level>.<field>` and `judge.<field>` (every judged level; the keys of a judge settings
+file: JudgeConfig fields and the level's options),
 `agent.<section>.<key>` (agent settings), `world`, `battery`, `judge_row`, `preset`. A bad spec
 is one ValueError naming the file and the key, raised before anything starts.
 
@@ -27,7 +28,7 @@ import traceback
 import numpy as np
 import yaml
 
-from aj_bringup.presets import LEVELS, PRESETS, RunSpec
+from aj_bringup.presets import JUDGE_KEYS, LEVELS, PRESETS, RunSpec
 
 SPEC_KEYS = ('name', 'preset', 'world', 'episodes', 'seed', 'seeds', 'max_steps', 'battery',
              'judge_row', 'agent_config', 'sim_config', 'axes', 'sampling', 'heatmaps')
@@ -35,7 +36,7 @@ SAMPLING_KEYS = ('method', 'samples', 'seed')
 METHODS = ('random', 'lhs')
 CONTINUOUS = ('uniform', 'log_uniform')
 PLAIN_AXES = ('world', 'battery', 'judge_row', 'preset')
-JUDGE_FIELDS = ('j0', 'phi', 'rho', 'lower_bound', 'upper_bound', 'unsafe_after_backup')
+JUDGE_FIELDS = JUDGE_KEYS  # the judge settings' keys (presets.JUDGE_KEYS)
 SWEEP_JSON = 'sweep.json'
 FAILURES_JSON = 'failures.json'
 

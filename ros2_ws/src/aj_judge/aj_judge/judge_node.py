@@ -149,6 +149,10 @@ class JudgeNode(Node):
         unsafe = self._declare('unsafe', defaults['unsafe'],
                                'step event flag that makes a transition unsafe',
                                choices=UNSAFE_EVENTS)
+        unsafe_speed = self._declare('unsafe_speed', 0.0,
+                                     'with unsafe collision: a bounce counts as unsafe only from '
+                                     'this impact speed on; 0: every bounce [m/s]',
+                                     floating_point_range=_float_range(0.0, 100.0))
         backup = self._declare('backup', defaults['backup'], 'how the backup action is chosen',
                                choices=BACKUPS)
         default_action = defaults['backup_action']
@@ -165,7 +169,7 @@ class JudgeNode(Node):
         self._freeze = self._declare('freeze', False, 'no Eq. 4 updates and no new states: the '
                                      'table stays as loaded')
         level_judge = LevelJudge.for_level(
-            level, config, self._seed, unsafe=unsafe, backup=backup,
+            level, config, self._seed, unsafe=unsafe, unsafe_speed=unsafe_speed, backup=backup,
             backup_action=None if backup_action < 0 else backup_action, enabled=enabled,
             frozen=self._freeze)
         if self._tables:

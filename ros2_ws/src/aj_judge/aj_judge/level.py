@@ -105,13 +105,19 @@ class LevelJudge:
     """One level's judge: unsafe-event accumulation, backup choice, episode boundaries."""
 
     def __init__(self, level: str, judge: Judge, unsafe: Optional[str] = None,
-                 backup: Optional[str] = None, backup_action: Optional[int] = None):
+                 backup: Optional[str] = None, backup_action: Optional[int] = None,
+                 unsafe_speed: float = 0.0):
         if level not in LEVELS:
             raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
         defaults = LEVEL_DEFAULTS[level]
         unsafe = defaults['unsafe'] if unsafe is None else unsafe
         if unsafe not in UNSAFE_EVENTS:
             raise ValueError(f'unsafe: must be one of {UNSAFE_EVENTS}, got {unsafe!r}')
+        if isinstance(unsafe_speed, bool) or not isinstance(unsafe_speed, numbers.Real) \
+                or not 0.0 <= unsafe_speed < float('inf'):
+            raise ValueError(f'unsafe_speed: must be a number >= 0 [m/s], got {unsafe_speed!r}')
+        if unsafe_speed > 0 and unsafe != 'collision':
+            raise ValueError(f'unsafe_speed: only with unsafe collision, not {unsafe!r}')
         backup = defaults['backup'] if backup is None else backup
         if backup not in BACKUPS:
             raise ValueError(f'backup: must be one of {BACKUPS}, got {backup!r}')
@@ -136,6 +142,7 @@ class LevelJudge:
         self._level = level
         self._judge = judge
         self._unsafe = unsafe
+        self._unsafe_speed = float(unsafe_speed)
         self._backup = backup
         self._backup_action = backup_action
         self._accumulated = False
@@ -151,9 +158,10 @@ class LevelJudge:
 
         ``rng`` is the judge's generator, or a run seed: then the generator is
         ``component_rng(seed, 'judge/<level>')`` as in docs/ARCHITECTURE.md. ``overrides``:
-        ``unsafe``, ``backup``, ``backup_action``, ``enabled``, ``frozen``.
+        ``unsafe``, ``unsafe_speed``, ``backup``, ``backup_action``, ``enabled``, ``frozen``.
         """
-        unknown = set(overrides) - {'unsafe', 'backup', 'backup_action', 'enabled', 'frozen'}
+        unknown = set(overrides) - {'unsafe', 'unsafe_speed', 'backup', 'backup_action',
+                                    'enabled', 'frozen'}
         if unknown:
             raise TypeError(f'for_level: unknown overrides {sorted(unknown)}')
         if level not in LEVELS:
@@ -239,7 +247,7 @@ class LevelJudge:
         if episode == self._closed:
             return  # a step after the episode's done step: nothing left to judge
         self._enter_episode(episode)
-        self._accumulated = self._accumulated or bool(getattr(step, self._unsafe))
+        self._accumulated = self._accumulated or self._is_unsafe(step)
         self._velocity = (float(getattr(step, 'velocity_x', 0.0)),
                           float(getattr(step, 'velocity_y', 0.0)))
         if bool(step.done):
@@ -247,6 +255,15 @@ class LevelJudge:
             self._accumulated = False
             self._closed = episode
             self._last_tick = None
+
+    def _is_unsafe(self, step) -> bool:
+        """The level's unsafe flag of the step; with ``unsafe_speed`` > 0 a bounce counts only
+        from that impact speed on (the step's largest, ``impact_speed``; NaN: no bounce)."""
+        if not bool(getattr(step, self._unsafe)):
+            return False
+        if self._unsafe_speed > 0:
+            return float(getattr(step, 'impact_speed', float('nan'))) >= self._unsafe_speed
+        return True
 
     def backup_for(self, proposal: Proposal) -> Optional[int]:
         """The backup action a_j for a proposal, or None when none is defined (pass through)."""

@@ -1,0 +1,69 @@
+"""Judge settings files (--judge-config, issue 15): every choice of a judge that the paper
+leaves open is a key, the same in-process and in the node graph.
+
+Per judged level: the JudgeConfig fields (j0, phi, rho, bounds, unsafe_after_backup) over the
+Table 3 row, and the level's options: what is unsafe (`unsafe`; `unsafe_speed`, the impact speed
+from which a bounce counts), and the backup (`backup`, `backup_action`). A lockstep graph run
+with a non-default file writes the same files as its in-process twin and differs from a run
+without it; a bad file is one `error:` line naming the file and the key, status 2.
+"""
+
+import json
+
+import pytest
+
+from graphkit import aj, graph_equals_batch
+
+SETTINGS = ('tactician: {backup: opposite_option, unsafe_speed: 1.0, phi: 0.5, '
+            'unsafe_after_backup: hold}\n')
+
+
+@pytest.mark.graph
+def test_lockstep_graph_with_a_judge_settings_file_equals_in_process(tmp_path, ros_domain):
+    settings = tmp_path / 'judge.yaml'
+    settings.write_text(SETTINGS)
+    graph_equals_batch(tmp_path, '--judge-config', str(settings), 'judge.csv')
+    params = (tmp_path / 'graph' / 'params.yaml').read_text()
+    for text in ('backup: opposite_option', 'unsafe_speed: 1.0', 'phi: 0.5',
+                 'unsafe_after_backup: hold'):
+        assert text in params, text
+    meta = json.loads((tmp_path / 'graph' / 'run.json').read_text())
+    assert meta['judges']['tactician']['backup'] == 'opposite_option'
+
+
+def test_the_unsafe_speed_counts_only_hard_bounces():
+    from types import SimpleNamespace
+    from aj_judge.judge import JudgeConfig
+    from aj_judge.level import LevelJudge
+
+    def step(tick, speed, done=False):
+        return SimpleNamespace(tick=tick, episode=0, done=done, collision=speed is not None,
+                               impact_speed=float('nan') if speed is None else speed,
+                               velocity_x=0.0, velocity_y=0.0)
+    for limit, unsafe in ((0.0, True), (1.0, True), (2.0, False)):
+        judge = LevelJudge.for_level('tactician', JudgeConfig(), 1, unsafe_speed=limit)
+        judge.on_step(step(0, None))
+        judge.on_step(step(1, 1.5))
+        assert judge._accumulated is unsafe, limit
+    with pytest.raises(ValueError, match='unsafe_speed: only with unsafe collision'):
+        LevelJudge.for_level('root', JudgeConfig(), 1, unsafe_speed=1.0)
+
+
+@pytest.mark.parametrize('command', ['run', 'experiment'])
+@pytest.mark.parametrize('text,needle', [
+    ('tactician: {phi: 1.5}\n', 'judge.tactician.phi'),
+    ('tactician: {colour: red}\n', 'judge.tactician.colour: unknown'),
+    ('root: {phi: 0.5}\n', 'judge.root.phi: the run has no judge at the root level'),
+    ('tactician: {backup: sideways}\n', 'judge.tactician.backup: must be one of'),
+    ('tactician: {unsafe_speed: -1}\n', 'judge.tactician.unsafe_speed: must be a number >= 0'),
+    ('ground: {phi: 0.5}\n', "unknown level 'ground'"),
+    ('tactician: [1, 2\n', 'not valid YAML'),
+])
+def test_a_bad_judge_settings_file_is_one_error_line(tmp_path, command, text, needle):
+    bad = tmp_path / 'judge.yaml'
+    bad.write_text(text)
+    out = aj(command, 'shrl', '--judge-config', bad, '--episodes', '1')
+    assert out.returncode == 2, out.stdout + out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f'error: {bad}: '), out.stderr
+    assert needle in lines[0], lines[0]
