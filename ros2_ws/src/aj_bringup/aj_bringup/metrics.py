@@ -6,36 +6,23 @@ decoded `aj_msgs/StepEvent` and `aj_msgs/JudgeVerdict` messages. Both carry the 
 floats are rounded through float32 (the message field type) before they are summed or printed, so
 a graph run and an in-process run of the same seed write byte-identical files.
 
-Files written (docs/ARCHITECTURE.md, "Run folders"): `episodes.csv`, `collisions.csv`,
-`judge.csv`, `strategies.csv`, `track.csv`, `run.json`. Positions come as poses keyed by their
-stamp (`on_pose`: the env's `odom`, or `UavEnv.position` in-process, given before the tick's
-step event), strategy ends as the tactician's terminations (`on_status`: `tactician/status`, or
-the hierarchy's `last_termination` in-process).
+Files written (docs/ARCHITECTURE.md, "Run folders") through :mod:`run_folder`, which defines
+them: `episodes.csv`, `collisions.csv`, `judge.csv`, `strategies.csv`, `track.csv`, `run.json`;
+this module makes their rows. Positions come as poses keyed by their stamp (`on_pose`: the
+env's `odom`, or `UavEnv.position` in-process, given before the tick's step event), strategy
+ends as the tactician's terminations (`on_status`: `tactician/status`, or the hierarchy's
+`last_termination` in-process).
 """
 
-import csv
 import dataclasses
-import json
-import math
 import os
 
-import numpy as np
-
+from aj_bringup.run_folder import (COLLISIONS_CSV, EPISODES_CSV, JUDGE_CSV, OUTCOMES, STRATEGIES,
+                                   STRATEGIES_CSV, TRACK_CSV, write_meta, write_table)
 from aj_sim.config import SimConfig
 from aj_sim.directions import LEVELS
 from aj_sim.env import f32 as _f32
 
-EPISODE_COLUMNS = ('episode', 'steps', 'return', 'collisions', 'fast_collisions',
-                   'interjections', 'battery_depletions', 'reached_goal')
-COLLISION_COLUMNS = ('episode', 'tick', 'speed')
-JUDGE_COLUMNS = ('episode', 'level', 'decisions', 'interjections', 'mean_probability', 'states')
-STRATEGY_COLUMNS = ('episode', 'strategy', 'reason', 'count', 'ticks')
-TRACK_COLUMNS = ('episode', 'tick', 'x', 'y')
-#: Strategy names by option number (aj_msgs/OptionChoice: UP..LEFT = 0..3, RECHARGE = 4).
-STRATEGIES = ('up', 'right', 'down', 'left', 'recharge')
-#: How a strategy ended (strategies.csv 'reason'): at its subgoal in a quiet interval, at its
-#: subgoal in an interval with a bounce, at its tick cap, at the episode end.
-OUTCOMES = ('subgoal', 'subgoal_bounce', 'step_cap', 'episode_end')
 #: OptionChoice.reason -> outcome (REASON_SUBGOAL, REASON_STEP_CAP, REASON_EPISODE_END).
 _REASONS = {1: 'subgoal', 2: 'step_cap', 3: 'episode_end'}
 #: Poses older than this before the newest step event are dropped unused [ns of sim time].
@@ -346,64 +333,23 @@ class RunMetrics:
     # ---------------------------------------------------------------------------- writing --
     def write(self, out_dir: str, meta: dict | None = None) -> list[str]:
         """Write episodes.csv, collisions.csv, judge.csv, strategies.csv, track.csv (and
-        run.json with `meta`)."""
+        run.json with `meta`) through :mod:`run_folder`; episodes count from 1 there."""
         os.makedirs(out_dir, exist_ok=True)
         done = {row.episode for row in self.finished()}
-        paths = []
-        path = os.path.join(out_dir, 'episodes.csv')
-        with open(path, 'w', newline='') as f:
-            writer = csv.writer(f, lineterminator='\n')
-            writer.writerow(EPISODE_COLUMNS)
-            for row in self.finished():
-                writer.writerow((row.episode + 1, row.steps, f'{row.ret:.1f}', row.collisions,
-                                 row.fast_collisions, row.interjections, row.battery_depletions,
-                                 int(row.reached_goal)))
-        paths.append(path)
-        path = os.path.join(out_dir, 'collisions.csv')
-        with open(path, 'w', newline='') as f:
-            writer = csv.writer(f, lineterminator='\n')
-            writer.writerow(COLLISION_COLUMNS)
-            # by (episode, tick): the order of arrival is not the order of the run; the sort is
-            # stable, so the bounces of one interval keep their order
-            for episode, tick, speed in sorted(self.collisions, key=lambda c: (c[0], c[1])):
-                if episode in done:
-                    writer.writerow((episode + 1, tick, f'{speed:.4f}'))
-        paths.append(path)
-        path = os.path.join(out_dir, 'judge.csv')
-        with open(path, 'w', newline='') as f:
-            writer = csv.writer(f, lineterminator='\n')
-            writer.writerow(JUDGE_COLUMNS)
-            for episode, level, decisions, inter, mean, states in self.judge_rows():
-                writer.writerow((episode + 1, level, decisions, inter, f'{mean:.6f}', states))
-        paths.append(path)
-        path = os.path.join(out_dir, 'strategies.csv')
-        with open(path, 'w', newline='') as f:
-            writer = csv.writer(f, lineterminator='\n')
-            writer.writerow(STRATEGY_COLUMNS)
-            for episode, strategy, outcome, count, ticks in self.strategy_rows():
-                writer.writerow((episode + 1, strategy, outcome, count, ticks))
-        paths.append(path)
-        path = os.path.join(out_dir, 'track.csv')
-        with open(path, 'w', newline='') as f:
-            writer = csv.writer(f, lineterminator='\n')
-            writer.writerow(TRACK_COLUMNS)
-            for episode, tick, x, y in self.track_rows():
-                writer.writerow((episode + 1, tick, f'{x:.4f}', f'{y:.4f}'))
-        paths.append(path)
+        # collisions by (episode, tick): the order of arrival is not the order of the run; the
+        # sort is stable, so the bounces of one interval keep their order
+        collisions = sorted(self.collisions, key=lambda c: (c[0], c[1]))
+        tables = {
+            EPISODES_CSV: ((row.episode + 1, row.steps, row.ret, row.collisions,
+                            row.fast_collisions, row.interjections, row.battery_depletions,
+                            row.reached_goal) for row in self.finished()),
+            COLLISIONS_CSV: ((episode + 1, tick, speed) for episode, tick, speed in collisions
+                             if episode in done),
+            JUDGE_CSV: ((row[0] + 1, *row[1:]) for row in self.judge_rows()),
+            STRATEGIES_CSV: ((row[0] + 1, *row[1:]) for row in self.strategy_rows()),
+            TRACK_CSV: ((row[0] + 1, *row[1:]) for row in self.track_rows()),
+        }
+        paths = [write_table(out_dir, file, rows) for file, rows in tables.items()]
         if meta is not None:
-            path = os.path.join(out_dir, 'run.json')
-            with open(path, 'w') as f:
-                json.dump(meta, f, indent=2, sort_keys=True, default=_jsonable)
-                f.write('\n')
-            paths.append(path)
+            paths.append(write_meta(out_dir, meta))
         return paths
-
-
-def _jsonable(value):
-    if dataclasses.is_dataclass(value):
-        return dataclasses.asdict(value)
-    if isinstance(value, (np.integer, np.floating)):
-        return value.item()
-    if isinstance(value, float) and math.isnan(value):
-        return None
-    return str(value)

@@ -28,7 +28,6 @@ Definitions (the paper leaves some open; these are the choices made here):
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import re
@@ -40,31 +39,11 @@ from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Uni
 import numpy as np
 
 from aj_bringup import paper
-from aj_bringup.metrics import OUTCOMES
 from aj_bringup.plots import (MapLayout, Panel, Series, TrackPanel, save_figure,
                               save_track_figure)
+from aj_bringup.run_folder import (OUTCOMES, RUN_JSON, PathLike, Run, Table, is_run_folder,
+                                   load_run, read_meta)
 from aj_bringup.stats import MeanCI, curve_ci, mean_ci
-
-PathLike = Union[str, Path]
-
-EPISODES_CSV, COLLISIONS_CSV, JUDGE_CSV, RUN_JSON = (
-    'episodes.csv', 'collisions.csv', 'judge.csv', 'run.json')
-STRATEGIES_CSV, TRACK_CSV = 'strategies.csv', 'track.csv'
-COLUMNS = {
-    EPISODES_CSV: (('episode', int), ('steps', int), ('return', float), ('collisions', int),
-                   ('fast_collisions', int), ('interjections', int),
-                   ('battery_depletions', int), ('reached_goal', int)),
-    COLLISIONS_CSV: (('episode', int), ('tick', int), ('speed', float)),
-    JUDGE_CSV: (('episode', int), ('level', str), ('decisions', int), ('interjections', int),
-                ('mean_probability', float), ('states', int)),
-    STRATEGIES_CSV: (('episode', int), ('strategy', str), ('reason', str), ('count', int),
-                     ('ticks', int)),
-    TRACK_CSV: (('episode', int), ('tick', int), ('x', float), ('y', float)),
-}
-#: Files a run folder may lack (no rows then); episodes.csv is required.
-OPTIONAL_CSV = (COLLISIONS_CSV, JUDGE_CSV, STRATEGIES_CSV, TRACK_CSV)
-#: Float columns that may hold NaN (a level that made no decision in an episode).
-NAN_ALLOWED = {'mean_probability'}
 
 CONVERGENCE_WINDOW = 10
 CONVERGENCE_TAIL = 20
@@ -75,177 +54,6 @@ FAR_MORE_FACTOR = 2.0
 SPEED_ROUNDING = 5e-5
 DIFFERENCES_BEGIN = '<!-- BEGIN differences-of-setting (filled in by the experiment runner) -->'
 DIFFERENCES_END = '<!-- END differences-of-setting -->'
-
-
-class RunFormatError(ValueError):
-    """A run folder file is missing or malformed; the message names the file and line."""
-
-
-# ----------------------------------------------------------------------------- loading
-
-
-@dataclass(frozen=True)
-class Table:
-    """The rows of one CSV file as one numpy array per column."""
-
-    columns: Dict[str, np.ndarray]
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.columns[name]
-
-    def __len__(self) -> int:
-        return len(next(iter(self.columns.values()))) if self.columns else 0
-
-
-@dataclass(frozen=True)
-class Run:
-    """One run folder (one trial): episodes, collisions, judge rows and run.json."""
-
-    path: Path
-    episodes: Table
-    collisions: Table
-    judge: Table
-    meta: dict
-    #: strategies.csv: strategy ends per episode, strategy and outcome (no rows: no hierarchy).
-    strategies: Table
-    #: track.csv: the UAV's position at every tick of the track's episodes.
-    track: Table
-
-    @property
-    def n_episodes(self) -> int:
-        return len(self.episodes)
-
-    @property
-    def v_safe(self) -> float:
-        value = self.meta.get('v_safe', paper.V_SAFE)
-        return float(value) if isinstance(value, (int, float)) else paper.V_SAFE
-
-    @property
-    def battery_on(self) -> bool:
-        """Battery simulated (run.json 'battery': bool, 'on'/'off' or {'enabled'|'on': ...});
-        without run.json information: whether any depletion was recorded."""
-        value = self.meta.get('battery')
-        if isinstance(value, dict):
-            value = value.get('enabled', value.get('on'))
-        if isinstance(value, str):
-            return value.lower() in ('on', 'true', '1', 'yes')
-        if isinstance(value, bool):
-            return value
-        return bool(np.any(self.episodes['battery_depletions'] > 0))
-
-    @property
-    def judge_levels(self) -> List[str]:
-        """Judged levels in the order they first appear in judge.csv."""
-        return list(dict.fromkeys(self.judge['level'].tolist())) if len(self.judge) else []
-
-
-def _parse(text: str, kind: type, name: str, where: str):
-    text = text.strip()
-    try:
-        value = kind(text)
-    except ValueError:
-        noun = {int: 'an integer', float: 'a number', str: 'text'}[kind]
-        raise RunFormatError(f'{where}: column {name!r}: expected {noun}, got {text!r}') from None
-    if kind is float and not math.isfinite(value) and not (name in NAN_ALLOWED and value != value):
-        raise RunFormatError(f'{where}: column {name!r}: must be finite, got {text!r}')
-    if kind is str and not value:
-        raise RunFormatError(f'{where}: column {name!r}: must not be empty')
-    return value
-
-
-def _row_problem(file: str, row: dict, previous: Optional[dict]) -> Optional[str]:
-    """A contract violation of one parsed row, or None."""
-    counts = [k for k, kind in COLUMNS[file] if kind is int and k != 'episode']
-    negative = [k for k in counts if row[k] < 0]
-    if negative:
-        return f'column {negative[0]!r}: must be >= 0, got {row[negative[0]]}'
-    if row['episode'] < 1:
-        return f"column 'episode': episodes count from 1, got {row['episode']}"
-    if file == EPISODES_CSV:
-        expected = 1 if previous is None else previous['episode'] + 1
-        if row['episode'] != expected:
-            return f"column 'episode': expected episode {expected}, got {row['episode']}"
-        if row['fast_collisions'] > row['collisions']:
-            return 'fast_collisions exceeds collisions'
-        if row['reached_goal'] not in (0, 1):
-            return f"column 'reached_goal': must be 0 or 1, got {row['reached_goal']}"
-    if file == COLLISIONS_CSV and row['speed'] < 0:
-        return f"column 'speed': must be >= 0, got {row['speed']}"
-    if file == STRATEGIES_CSV:
-        if row['reason'] not in OUTCOMES:
-            return f"column 'reason': must be one of {', '.join(OUTCOMES)}, got {row['reason']}"
-        if row['count'] < 1:
-            return f"column 'count': must be >= 1, got {row['count']}"
-    if file == JUDGE_CSV:
-        if row['interjections'] > row['decisions']:
-            return 'interjections exceed decisions'
-        probability = row['mean_probability']
-        if math.isfinite(probability) and not 0.0 <= probability <= 1.0:
-            return f"column 'mean_probability': must be in [0, 1], got {row['mean_probability']}"
-    return None
-
-
-def read_table(path: PathLike) -> Table:
-    """Read one run-folder CSV (episodes/collisions/judge.csv), checking header and values."""
-    path = Path(path)
-    spec = COLUMNS[path.name]
-    names = [name for name, _ in spec]
-    rows, previous = [], None
-    with path.open(newline='') as handle:
-        reader = csv.reader(handle)
-        header = next(reader, None)
-        if header is None:
-            raise RunFormatError(f'{path}: empty file, expected header {",".join(names)}')
-        if [h.strip() for h in header] != names:
-            raise RunFormatError(f'{path}: line 1: header must be {",".join(names)}, '
-                                 f'got {",".join(header)}')
-        for fields in reader:
-            where = f'{path}: line {reader.line_num}'
-            if not fields or all(not f.strip() for f in fields):
-                continue
-            if len(fields) != len(spec):
-                raise RunFormatError(f'{where}: expected {len(spec)} values, got {len(fields)}')
-            row = {n: _parse(f, kind, n, where) for (n, kind), f in zip(spec, fields)}
-            problem = _row_problem(path.name, row, previous)
-            if problem:
-                raise RunFormatError(f'{where}: {problem}')
-            rows.append(row)
-            previous = row
-    dtypes = {int: np.int64, float: np.float64, str: object}
-    return Table({n: np.array([r[n] for r in rows], dtype=dtypes[kind]) for n, kind in spec})
-
-
-def _empty_table(file: str) -> Table:
-    dtypes = {int: np.int64, float: np.float64, str: object}
-    return Table({n: np.array([], dtype=dtypes[kind]) for n, kind in COLUMNS[file]})
-
-
-def _read_meta(path: Path) -> dict:
-    if not path.exists():
-        return {}
-    try:
-        meta = json.loads(path.read_text())
-    except json.JSONDecodeError as error:
-        raise RunFormatError(f'{path}: line {error.lineno}: invalid JSON: {error.msg}') from None
-    if not isinstance(meta, dict):
-        raise RunFormatError(f'{path}: line 1: expected a JSON object')
-    return meta
-
-
-def load_run(run_dir: PathLike) -> Run:
-    """Read a run folder. episodes.csv is required (at least one episode); collisions.csv,
-    judge.csv, strategies.csv, track.csv and run.json are read when present (absent: no rows
-    / empty meta)."""
-    run_dir = Path(run_dir)
-    if not (run_dir / EPISODES_CSV).is_file():
-        raise RunFormatError(f'{run_dir / EPISODES_CSV}: missing (not a run folder)')
-    episodes = read_table(run_dir / EPISODES_CSV)
-    if not len(episodes):
-        raise RunFormatError(f'{run_dir / EPISODES_CSV}: no episodes')
-    tables = {f: read_table(run_dir / f) if (run_dir / f).is_file() else _empty_table(f)
-              for f in OPTIONAL_CSV}
-    return Run(run_dir, episodes, tables[COLLISIONS_CSV], tables[JUDGE_CSV],
-               _read_meta(run_dir / RUN_JSON), tables[STRATEGIES_CSV], tables[TRACK_CSV])
 
 
 # ----------------------------------------------------------------------------- measures
@@ -752,7 +560,7 @@ def _setting_order(name: str) -> Tuple[int, str]:
 
 def _run_folders(folder: Path) -> List[Path]:
     """trial_<k>/ folders of ``folder`` (sorted by k), or [folder] if it is a run folder."""
-    return _trials(folder) or ([folder] if (folder / EPISODES_CSV).is_file() else [])
+    return _trials(folder) or ([folder] if is_run_folder(folder) else [])
 
 
 def setting_name(meta: Mapping, fallback: str = '') -> str:
@@ -792,7 +600,7 @@ def discover(exp_dir: PathLike, study: str = '') -> Dict[str, List[Path]]:
         raise ValueError(f'{exp_dir}: not a folder')
     direct = _run_folders(exp_dir)
     if direct:
-        name = setting_name(_read_meta(direct[0] / RUN_JSON), study)
+        name = setting_name(read_meta(direct[0] / RUN_JSON), study)
         return {name or exp_dir.name: direct}
     found = _settings_of(exp_dir)
     if not found:

@@ -50,7 +50,8 @@ def _read_json(path: Path, default):
 
 def trial_measures(folder: Path) -> dict:
     """The measures of one finished trial folder."""
-    from aj_bringup.report import load_run, summarise
+    from aj_bringup.report import summarise
+    from aj_bringup.run_folder import load_run
     run = load_run(folder)
     values = summarise(run)
     actions = float(run.episodes['steps'].sum())

@@ -7,7 +7,8 @@ from types import SimpleNamespace as NS
 
 import pytest
 
-from aj_bringup.metrics import EPISODE_COLUMNS, RunMetrics
+from aj_bringup.metrics import RunMetrics
+from aj_bringup.run_folder import EPISODE_COLUMNS
 
 
 def step(episode, tick, reward=-1.0, speeds=(), depleted=False, goal=False, done=False):
