@@ -57,7 +57,7 @@ def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
     track = (tmp_path / 'graph' / 'track.csv').read_text().splitlines()
     assert len(track) > 1 + 2 * 3
     # the bag's report draws the same map as the run: its world markers are the world
-    from aj_bringup.report import run_map
+    from aj_bringup.figures import run_map
     from aj_bringup.run_folder import load_run
     assert run_map(load_run(tmp_path / 'from_bag')) == run_map(load_run(tmp_path / 'graph'))
     assert (tmp_path / 'from_bag' / 'track.png').stat().st_size > 20000

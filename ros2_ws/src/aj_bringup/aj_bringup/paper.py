@@ -1,7 +1,7 @@
 """The paper's published numbers (Section V) as data, for the reports to put beside ours.
 
 Every number is copied from /work/shared/paper/actor-judge-method.md, Section V. Measure keys
-are those of :mod:`aj_bringup.report` (``MEASURES``):
+are those of :mod:`aj_bringup.measures` (``MEASURES``):
 
 * ``return``: average return per episode, averaged over trials;
 * ``collisions``, ``fast_collisions``: total (fast: v >= v_safe = 2.5 m/s) per trial, averaged

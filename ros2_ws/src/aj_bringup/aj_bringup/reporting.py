@@ -109,7 +109,8 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=None,
     """Write REPORT.md and the figures of an experiment folder (a preset or a study) into the
     folder itself, or into ``out`` (for ``all``: ``out/<study>/`` and ``out/REPORT.md``)."""
     stream = sys.stdout if stream is None else stream
-    from aj_bringup.report import findings, write_experiment_report
+    from aj_bringup.findings import findings
+    from aj_bringup.report import write_experiment_report
     if target is None:
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
             target = json.load(f)['target']

@@ -3,7 +3,7 @@
 Input: `sweep.json` (the points and their axis values, written by aj_bringup.sweep), the trial
 folders `runs/<point>/trial_<k>/` and `failures.json`. One row per planned trial, sorted by
 (point, trial): the point, every axis value, the trial, its seed, status (done, failed or
-missing), the error of a failed one and every measure (report.summarise of the run folder plus
+missing), the error of a failed one and every measure (measures.summarise of the run folder plus
 the per-action rates). Only the run folders' files go in, so the table does not depend on the
 backend or the number of workers. `aj report SWEEP_DIR` calls :func:`write_sweep_report`.
 """
@@ -21,7 +21,7 @@ from aj_bringup.stats import mean_ci
 
 TABLE_CSV = 'sweep_table.csv'
 TABLE_PARQUET = 'sweep_table.parquet'
-#: Measures of a row: report.summarise's keys, then the rates per primitive action.
+#: Measures of a row: measures.summarise's keys, then the rates per primitive action.
 MEASURES = ('return', 'actions', 'collisions', 'fast_collisions', 'ratio', 'pooled_share',
             'interjections', 'battery_depletions', 'convergence', 'collisions_per_action',
             'fast_per_action', 'interjections_per_action')
@@ -50,7 +50,7 @@ def _read_json(path: Path, default):
 
 def trial_measures(folder: Path) -> dict:
     """The measures of one finished trial folder."""
-    from aj_bringup.report import summarise
+    from aj_bringup.measures import summarise
     from aj_bringup.run_folder import load_run
     run = load_run(folder)
     values = summarise(run)

@@ -9,10 +9,11 @@ import pytest
 from matplotlib.image import imread
 
 from aj_bringup import paper
-from aj_bringup.report import (DIFFERENCES_BEGIN, DIFFERENCES_END, VERDICTS, average_ratio,
-                               consistency, convergence_episode, discover, episode_ratios,
-                               findings, load_experiment, moving_average, summarise,
-                               write_experiment_report, write_run_report)
+from aj_bringup.findings import VERDICTS, findings
+from aj_bringup.markdown import DIFFERENCES_BEGIN, DIFFERENCES_END
+from aj_bringup.measures import (average_ratio, consistency, convergence_episode, discover,
+                                 episode_ratios, load_experiment, moving_average, summarise)
+from aj_bringup.report import write_experiment_report, write_run_report
 from aj_bringup.run_folder import RunFormatError, load_run
 
 EPISODES_HEADER = ('episode,steps,return,collisions,fast_collisions,interjections,'

@@ -12,8 +12,9 @@ import pytest
 
 from aj_bringup import paper
 from aj_bringup.metrics import RunMetrics
-from aj_bringup.report import (strategy_measures, summarise, track_episodes, track_panels,
-                               write_experiment_report, write_run_report)
+from aj_bringup.figures import track_episodes, track_panels
+from aj_bringup.measures import strategy_measures, summarise
+from aj_bringup.report import write_experiment_report, write_run_report
 from aj_bringup.run_folder import load_run
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
