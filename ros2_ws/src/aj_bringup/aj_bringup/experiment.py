@@ -30,6 +30,7 @@ import time
 import uuid
 
 from aj_bringup.presets import PRESETS, STUDIES, RunSpec
+from aj_bringup.run_folder import RUN_JSON, write_meta
 from aj_bringup.tables import judge_table_name
 
 
@@ -88,7 +89,7 @@ def plan(target: str, base: RunSpec, trials: int, out: str) -> list:
 
 def is_done(task: Task) -> bool:
     """A trial is done when its folder holds run.json (written last, then renamed into place)."""
-    return os.path.isfile(os.path.join(task.folder, 'run.json'))
+    return os.path.isfile(os.path.join(task.folder, RUN_JSON))
 
 
 #: The run.json fields that define a trial; a resumed experiment must ask for the same ones.
@@ -101,7 +102,7 @@ OPTIONAL = {'load_tables': None, 'greedy': False, 'freeze': False}
 def check_resumable(task: Task) -> None:
     """Raise ValueError if the finished trial in task.folder was run with other settings than
     the task asks for (resuming would mix two experiments in one folder)."""
-    path = os.path.join(task.folder, 'run.json')
+    path = os.path.join(task.folder, RUN_JSON)
     try:
         with open(path) as f:
             recorded = json.load(f)
@@ -136,7 +137,7 @@ def copy_trial(source: Task, task: Task) -> None:
     deterministic: running it again would write the same files). run.json is the source's
     with this task's study, setting and trial, and `same_run_as` (the source folder, relative
     to this one's). Written like a run: a temporary folder renamed when complete."""
-    with open(os.path.join(source.folder, 'run.json')) as f:
+    with open(os.path.join(source.folder, RUN_JSON)) as f:
         meta = json.load(f)
     meta.update(study=task.study, setting=task.setting, trial=task.trial,
                 same_run_as=os.path.relpath(source.folder, task.folder))
@@ -144,11 +145,9 @@ def copy_trial(source: Task, task: Task) -> None:
     def write(tmp):
         os.makedirs(tmp)
         for name in sorted(os.listdir(source.folder)):
-            if name != 'run.json':
+            if name != RUN_JSON:
                 shutil.copy2(os.path.join(source.folder, name), os.path.join(tmp, name))
-        with open(os.path.join(tmp, 'run.json'), 'w') as f:
-            json.dump(meta, f, indent=2, sort_keys=True)
-            f.write('\n')
+        write_meta(tmp, meta)
     write_whole(task.folder, write)
 
 
@@ -163,7 +162,7 @@ def write_whole(folder: str, write) -> None:
     try:
         os.replace(tmp, folder)
     except OSError:
-        if not os.path.isfile(os.path.join(folder, 'run.json')):
+        if not os.path.isfile(os.path.join(folder, RUN_JSON)):
             raise
         shutil.rmtree(tmp, ignore_errors=True)
     for stale in glob.glob(glob.escape(folder) + '.*partial'):

@@ -9,16 +9,13 @@ import os
 import sys
 
 from aj_bringup.metrics import RunMetrics
+from aj_bringup.run_folder import is_run_folder
 
 
 def is_bag(path: str) -> bool:
     return os.path.isdir(path) and (
         os.path.isfile(os.path.join(path, 'metadata.yaml'))
         or any(name.endswith('.mcap') for name in os.listdir(path)))
-
-
-def is_run(path: str) -> bool:
-    return os.path.isfile(os.path.join(path, 'episodes.csv'))
 
 
 def is_experiment(path: str) -> bool:
@@ -178,7 +175,7 @@ def report_path(path: str, out: str | None = None, stream=None) -> int:
         paths = write_sweep_report(path, out)
     elif is_bag(path):
         paths = report_bag(path, out, stream)
-    elif is_run(path):
+    elif is_run_folder(path):
         paths = report_run(path, out, stream)
     elif is_experiment(path):
         paths = report_experiment(path, stream=stream, out=out)
