@@ -275,15 +275,18 @@ def setting_result(name: str, runs: Sequence[Run]) -> SettingResult:
                          {k: mean_ci(v) for k, v in per_trial.items()})
 
 
+#: Setting name -> its trials aggregated (what :func:`load_experiment` returns).
 Results = Mapping[str, SettingResult]
 
 
 def find_setting(results: Results, *names: str) -> Optional[SettingResult]:
+    """The first of ``names`` present among the settings (case-insensitive), or None."""
     lower = {k.lower(): v for k, v in results.items()}
     return next((lower[n] for n in names if n in lower), None)
 
 
 def table3_results(results: Results) -> Dict[int, SettingResult]:
+    """Table 3 row number -> its setting, for the settings that are Table 3 rows, by row."""
     rows = {paper.table3_row(name.rsplit('/', 1)[-1]): r for name, r in results.items()}
     return {k: rows[k] for k in sorted(k for k in rows if k is not None)}
 
