@@ -7,7 +7,8 @@
   bands) and the comparisons of agents, Table 3 rows and battery settings;
   :func:`experiment_figures` writes every figure the present settings allow.
 
-Nothing here draws (that is :mod:`plots`) or computes a measure (that is :mod:`measures`).
+The drawing itself is :mod:`plots` (this module only says what to draw); the numbers come
+from :mod:`measures`.
 """
 
 from __future__ import annotations
