@@ -9,16 +9,13 @@ import os
 import sys
 
 from aj_bringup.metrics import RunMetrics
+from aj_bringup.run_folder import is_run_folder
 
 
 def is_bag(path: str) -> bool:
     return os.path.isdir(path) and (
         os.path.isfile(os.path.join(path, 'metadata.yaml'))
         or any(name.endswith('.mcap') for name in os.listdir(path)))
-
-
-def is_run(path: str) -> bool:
-    return os.path.isfile(os.path.join(path, 'episodes.csv'))
 
 
 def is_experiment(path: str) -> bool:
@@ -109,7 +106,8 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=None,
     """Write REPORT.md and the figures of an experiment folder (a preset or a study) into the
     folder itself, or into ``out`` (for ``all``: ``out/<study>/`` and ``out/REPORT.md``)."""
     stream = sys.stdout if stream is None else stream
-    from aj_bringup.report import findings, write_experiment_report
+    from aj_bringup.findings import findings
+    from aj_bringup.report import write_experiment_report
     if target is None:
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
             target = json.load(f)['target']
@@ -177,7 +175,7 @@ def report_path(path: str, out: str | None = None, stream=None) -> int:
         paths = write_sweep_report(path, out)
     elif is_bag(path):
         paths = report_bag(path, out, stream)
-    elif is_run(path):
+    elif is_run_folder(path):
         paths = report_run(path, out, stream)
     elif is_experiment(path):
         paths = report_experiment(path, stream=stream, out=out)
