@@ -31,6 +31,14 @@ def make_judges(spec: RunSpec) -> dict:
             for level in spec.judged_levels}
 
 
+def check_tables(spec: RunSpec) -> None:
+    """With spec.tables: load every file once into a scratch controller, so a table that its
+    core refuses (another preset, shape or discretiser) is one ValueError naming the file
+    before any node or trial starts. Nothing without tables."""
+    if spec.tables is not None:
+        make_controller(spec)
+
+
 def make_controller(spec: RunSpec):
     """The actor of a preset, with the act(tick, episode, obs, step) interface; with
     spec.tables it starts from that folder's tables (aj_bringup.tables.load_into)."""

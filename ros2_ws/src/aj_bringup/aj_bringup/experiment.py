@@ -297,7 +297,8 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
                    freeze=freeze,
                    judge_file=os.path.abspath(judge_config) if judge_config else None)
     if target in PRESETS:
-        dataclasses.replace(base, preset=target).validate()
+        from aj_bringup.batch import check_tables
+        check_tables(dataclasses.replace(base, preset=target).validate())
     else:
         base.validate()
     out = out or default_out(target)

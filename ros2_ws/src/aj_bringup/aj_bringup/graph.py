@@ -373,6 +373,8 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
     """Run the graph of `spec` until its episodes are done; return the exit status."""
     stream = sys.stdout if stream is None else stream
     spec.validate()
+    from aj_bringup.batch import check_tables
+    check_tables(spec)  # every table file loaded once, before any node starts
     name = f'{stamp()}_{spec.preset}'
     run_dir = out or os.path.join('runs', name)
     bag_dir = None

@@ -5,8 +5,9 @@ learner (aj_agent.agents.save_path) and `judge_<level>.json` per judge. A run wh
 `RunSpec.tables` names such a folder starts from them. In-process, `load_into` hands each file
 to its level core's `load` (level, discretiser and shape checked by the core) and to its
 `LevelJudge.load`; in the graph every node gets its own file as its `tables` parameter and
-calls the same method at start-up. `check` makes that load once, on a scratch controller,
-before any node starts, so a table of another preset or shape is one ValueError naming the file.
+calls the same method at start-up. `check` (RunSpec.validate) checks the folder and its
+files; `batch.check_tables` also makes the load once, on a scratch controller, before any
+node or trial starts, so a table of another preset or shape is one ValueError naming the file.
 """
 
 import json
@@ -35,9 +36,9 @@ def judge_files(spec) -> dict:
 
 
 def check(spec) -> None:
-    """Raise ValueError (one line, naming the file) unless spec.tables holds tables this run
-    can start from: a folder of the same preset (its run.json, if any), every file the preset
-    needs, each accepted by its core's load."""
+    """Raise ValueError (one line, naming the file) unless spec.tables holds the tables this
+    run needs: a folder of the same preset (its run.json, if any) with every file the preset
+    loads (whether each core accepts its file: batch.check_tables)."""
     folder = spec.tables
     if not os.path.isdir(folder):
         raise ValueError(f'--load-tables: not a folder: {folder}')
@@ -58,8 +59,6 @@ def check(spec) -> None:
         if not os.path.isfile(path):
             names = ', '.join(os.path.basename(p) for p in needed.values())
             raise ValueError(f'{path}: no such file; the {spec.preset} run loads {names}')
-    from aj_bringup.batch import make_controller
-    make_controller(spec)  # loads every file into a scratch controller (load_into)
 
 
 def load_into(controller, spec) -> None:
