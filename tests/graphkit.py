@@ -48,6 +48,20 @@ def graph_equals_batch(tmp_path: Path, flag: str, path: str, compared: str) -> N
         (tmp_path / 'graph' / compared).read_text()
 
 
+def refuses_settings_file(tmp_path: Path, command: str, flag: str, text: str,
+                          needle: str) -> str:
+    """`aj COMMAND shrl FLAG FILE` with a file holding `text` exits 2 with one `error:` line
+    that names the file and contains `needle`; returns that line."""
+    bad = tmp_path / 'settings.yaml'
+    bad.write_text(text)
+    out = aj(command, 'shrl', flag, bad, '--episodes', '1')
+    assert out.returncode == 2, out.stdout + out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
+    assert str(bad) in lines[0] and needle in lines[0], lines[0]
+    return lines[0]
+
+
 def child_env(**extra) -> dict:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     env.update({k: str(v) for k, v in extra.items()})

@@ -12,7 +12,7 @@ import json
 
 import pytest
 
-from graphkit import aj, graph_equals_batch
+from graphkit import graph_equals_batch, refuses_settings_file
 
 SETTINGS = ('tactician: {backup: opposite_option, unsafe_speed: 1.0, phi: 0.5, '
             'unsafe_after_backup: hold}\n')
@@ -60,10 +60,5 @@ def test_the_unsafe_speed_counts_only_hard_bounces():
     ('tactician: [1, 2\n', 'not valid YAML'),
 ])
 def test_a_bad_judge_settings_file_is_one_error_line(tmp_path, command, text, needle):
-    bad = tmp_path / 'judge.yaml'
-    bad.write_text(text)
-    out = aj(command, 'shrl', '--judge-config', bad, '--episodes', '1')
-    assert out.returncode == 2, out.stdout + out.stderr
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f'error: {bad}: '), out.stderr
-    assert needle in lines[0], lines[0]
+    line = refuses_settings_file(tmp_path, command, '--judge-config', text, needle)
+    assert line.startswith(f'error: {tmp_path / "settings.yaml"}: '), line

@@ -16,7 +16,7 @@ import pytest
 from aj_bringup import graph
 from aj_bringup.batch import make_env, run_batch
 from aj_bringup.presets import RunSpec
-from graphkit import graph_equals_batch
+from graphkit import graph_equals_batch, refuses_settings_file
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PHYSICS = 'drag: 0.198\nrestitution: 0.3\ncontact_speed: 0.1\n'
@@ -80,13 +80,7 @@ def test_lockstep_graph_with_a_sim_settings_file_equals_in_process(tmp_path, ros
     ('drag: [0.1\n', 'invalid YAML'),
 ])
 def test_bad_sim_settings_file_is_one_error_line(tmp_path, command, text, needle):
-    bad = tmp_path / 'physics.yaml'
-    bad.write_text(text)
-    out = aj(command, 'shrl', '--sim-config', str(bad), '--episodes', '1')
-    assert out.returncode == 2, out.stdout + out.stderr
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
-    assert str(bad) in lines[0] and needle in lines[0], lines[0]
+    refuses_settings_file(tmp_path, command, '--sim-config', text, needle)
     missing = aj(command, 'shrl', '--sim-config', str(tmp_path / 'none.yaml'))
     assert missing.returncode == 2 and 'no such file' in missing.stderr
 

@@ -305,18 +305,24 @@ class RunSpec:
         }
 
 
-def _read_judge_file(path: str) -> dict:
-    """{level: {key: value}} of a `--judge-config` YAML file; ValueError naming the file."""
+def read_yaml(path: str):
+    """The data of a YAML settings or spec file; ValueError naming the file (and the line)
+    when it cannot be read or parsed."""
     import yaml
     try:
         with open(path) as f:
-            data = yaml.safe_load(f)
+            return yaml.safe_load(f)
     except OSError as exc:
         raise ValueError(f'{path}: cannot read: {exc.strerror or exc}') from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
-        raise ValueError(f'{path}: not valid YAML'
-                         + (f' (line {mark.line + 1})' if mark is not None else '')) from None
+        at = f' (line {mark.line + 1})' if mark is not None else ''
+        raise ValueError(f'{path}: not valid YAML{at}') from None
+
+
+def _read_judge_file(path: str) -> dict:
+    """{level: {key: value}} of a `--judge-config` YAML file; ValueError naming the file."""
+    data = read_yaml(path)
     if data is None:
         return {}
     if not isinstance(data, dict) or not all(isinstance(v, dict) for v in data.values()):

@@ -26,9 +26,8 @@ import time
 import traceback
 
 import numpy as np
-import yaml
 
-from aj_bringup.presets import JUDGE_KEYS, LEVELS, PRESETS, RunSpec
+from aj_bringup.presets import JUDGE_KEYS, LEVELS, PRESETS, RunSpec, read_yaml
 
 SPEC_KEYS = ('name', 'preset', 'world', 'episodes', 'seed', 'seeds', 'max_steps', 'battery',
              'judge_row', 'agent_config', 'sim_config', 'axes', 'sampling', 'heatmaps')
@@ -219,15 +218,7 @@ def _check_point(path, base, point, folder, where):
 def load_sweep(path: str) -> Sweep:
     """Parse and check a spec file (module docstring); ValueError naming file and key."""
     folder = os.path.dirname(os.path.abspath(path))
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except OSError as exc:
-        raise ValueError(f'{path}: cannot read: {exc.strerror or exc}') from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        at = f' (line {mark.line + 1})' if mark is not None else ''
-        raise ValueError(f'{path}: not valid YAML{at}') from None
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ValueError(f'{path}: must be a mapping of {", ".join(SPEC_KEYS)}')
     for key in data:
