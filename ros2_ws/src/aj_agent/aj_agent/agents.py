@@ -78,8 +78,9 @@ this is not equal to the judged action." Every learner keeps the verdict of its 
 the PROPOSED action with 0.5 * r, both bootstrapping on the next proposed action
 (:meth:`aj_agent.sarsa.Sarsa.learn`). Without a judge executed == proposed.
 
-Call protocol (docs/ARCHITECTURE.md, "Level handlers"; :class:`aj_agent.hierarchy.
-HierarchicalAgent` is its executable form). At tick k, after the env step k:
+Call protocol (docs/ARCHITECTURE.md, "Level handlers"; :mod:`aj_agent.tick` is its one
+executable form, which :class:`aj_agent.hierarchy.HierarchicalAgent` and the node drivers of
+:mod:`aj_agent.sync` both call). At tick k, after the env step k:
 tactician ``observe`` -> termination or None; on a termination strategist ``on_strategy_end`` ->
 hand-back or None; on a hand-back root ``on_option_end``, root ``propose`` -> [judge] ->
 strategist ``start_option``; then strategist ``propose`` -> [judge] -> tactician ``start``;

@@ -6,28 +6,30 @@ offer the same ``act`` so that the batch runner treats every actor alike. No rcl
 
 The per-tick protocol (docs/ARCHITECTURE.md, "Level handlers")
 ==============================================================
-The env is stepped with cmd_{k-1} and returns obs_k and the step event k (tick k reports the
-transition k-1 -> k; tick 0 opens an episode with reward 0). ``act(k, episode, obs_k, step_k)``
-then runs, in this order:
+Each level's step of a tick is a function of :mod:`aj_agent.tick` (Algorithm 2 lives there,
+and the node drivers call the same functions); ``HierarchicalAgent.act`` composes them
+in-process. The env is stepped with cmd_{k-1} and returns obs_k and the step event k (tick k
+reports the transition k-1 -> k; tick 0 opens an episode with reward 0).
+``act(k, episode, obs_k, step_k)`` then runs, in this order:
 
 0. Every judge gets the step event: ``LevelJudge.on_step(step_k)`` (topic ``step`` -> judge
    nodes), BEFORE any decision of tick k, so each judge knows whether the transitions since
    its level's previous decision were unsafe.
-1. tactician ``observe(k, episode, obs_k, step_k)`` -> a termination or None (tactician node:
-   scan/velocity/battery stamped at tick k + ``step``; when judged, the verdict of tick k-1
-   has already been given to ``on_verdict``). The termination goes on ``tactician/status``.
-   At tick 0 it is a termination with option NO_OPTION ("none active").
-2. If step k is ``done``: strategist ``on_strategy_end(termination)`` -> the episode-end
-   hand-back (``strategist/status``), root ``on_option_end(hand-back)``; every level
-   ``end_episode()``; no command. (The judges closed the episode in step 0.)
-3. Else, if the tactician reported a termination: strategist ``on_strategy_end(termination)``
-   -> hand-back or None. On a hand-back (``strategist/status``): root ``on_option_end``, root
-   ``propose(obs_k)`` -> ``root/proposed`` -> [root judge ``decide`` -> ``root/verdict`` ->
-   root ``on_verdict``] -> ``root_option`` -> strategist ``start_option(option, k)``. Then
-   strategist ``propose(obs_k)`` -> ``strategist/proposed`` -> [strategist judge] ->
-   ``strategy`` -> tactician ``start(strategy, k)``.
-4. tactician ``propose(obs_k)`` -> ``tactician/proposed`` -> [tactician judge] -> ``cmd`` =
-   cmd_k, returned with the verdicts of this tick (root, strategist, tactician order).
+1. tactician ``take_step`` (``observe``) -> a termination or None (``tactician/status``; at
+   tick 0 a termination with option NO_OPTION, "none active"). A judged level got the verdict
+   of its previous decision (``give_verdict``) as soon as its judge gave it.
+2. On a termination: strategist ``take_termination`` (``on_strategy_end``) -> hand-back or
+   None (``strategist/status``); on a hand-back: root ``take_handback`` (``on_option_end``).
+   A level whose input closes the episode (step k ``done``, reason REASON_EPISODE_END) ends
+   its episode (``end_episode``) and decides nothing; then there is no command. (The judges
+   closed the episode in step 0.)
+3. Else, after a hand-back: root ``choose`` (``propose(obs_k)``) -> ``root/proposed`` ->
+   [root judge ``decide`` -> ``root/verdict`` -> root ``on_verdict``] -> ``root_option``;
+   after a termination: strategist ``choose`` (``start_option(option, k)`` if the root chose,
+   ``propose(obs_k)``) -> ``strategist/proposed`` -> [strategist judge] -> ``strategy``.
+4. tactician ``choose`` (``start(strategy, k)`` after a termination, ``propose(obs_k)``) ->
+   ``tactician/proposed`` -> [tactician judge] -> ``cmd`` = cmd_k, returned with the verdicts
+   of this tick (root, strategist, tactician order).
 
 A level that is unjudged passes its proposal's action on unchanged (the runner remaps
 ``<level>/proposed`` straight to the consumer). Each level is driven only by these inputs and its
@@ -46,6 +48,7 @@ from typing import Dict, List, Optional, Tuple, Union
 
 from aj_agent.agents import (FlatAgent, FlatConfig, HierarchyConfig, RandomAgent, Root,
                              Strategist, Tactician, save_path)
+from aj_agent.tick import choose, give_verdict, take_handback, take_step, take_termination
 from aj_sim.directions import LEVELS
 from aj_sim.seeding import component_rng
 
@@ -65,11 +68,11 @@ def _check_judges(judges, allowed) -> Dict[str, object]:
 
 
 def _decide(judge, learner, proposal, verdicts: list) -> int:
-    """[judge] -> the action passed on; the learner gets the verdict (Section III.A)."""
+    """[judge] -> the action passed on; the learner gets the verdict at once (Section III.A)."""
     if judge is None:
         return int(proposal.action)
     verdict = judge.decide(proposal)
-    learner.on_verdict(verdict)
+    give_verdict(learner, verdict)
     verdicts.append(verdict)
     return int(verdict.judged)
 
@@ -117,31 +120,27 @@ class HierarchicalAgent:
         for judge in self._judge_list:  # 0. step events before any decision of tick k
             judge.on_step(step)
         verdicts: List[object] = []
-        termination = self.tactician.observe(tick, episode, obs, step)  # 1.
-        self.last_termination = termination
+        taken = take_step(self.tactician, obs, step)  # 1.
+        self.last_termination = taken.status
         self.last_handback = None
-        if step.done:  # 2.
-            if termination is not None:
-                handback = self.strategist.on_strategy_end(termination)
-                self.last_handback = handback
-                if handback is not None:
-                    self.root.on_option_end(handback)
+        option = strategy = None
+        if taken.status is not None:  # 2.
+            handback = take_termination(self.strategist, taken.status)
+            self.last_handback = handback.status
+            if handback.status is not None:
+                top = take_handback(self.root, handback.status)
+                if not top.ending:  # 3.
+                    option = _decide(self.judges.get('root'), self.root,
+                                     choose(self.root, obs, tick, episode), verdicts)
+            if not handback.ending:
+                given = option if handback.waits else None
+                strategy = _decide(self.judges.get('strategist'), self.strategist,
+                                   choose(self.strategist, obs, tick, episode, given), verdicts)
+        if taken.ending:
             self._closed = int(step.episode)
-            self._reset_levels()
             return None, verdicts
-        if termination is not None:  # 3.
-            handback = self.strategist.on_strategy_end(termination)
-            self.last_handback = handback
-            if handback is not None:
-                self.root.on_option_end(handback)
-                option = _decide(self.judges.get('root'), self.root,
-                                 self.root.propose(obs, tick, episode), verdicts)
-                self.strategist.start_option(option, tick)
-            strategy = _decide(self.judges.get('strategist'), self.strategist,
-                               self.strategist.propose(obs, tick, episode), verdicts)
-            self.tactician.start(strategy, tick)
         command = _decide(self.judges.get('tactician'), self.tactician,  # 4.
-                          self.tactician.propose(obs, tick, episode), verdicts)
+                          choose(self.tactician, obs, tick, episode, strategy), verdicts)
         return command, verdicts
 
     def end_episode(self, tick=None, episode=None, obs=None, step=None) -> None:
@@ -193,12 +192,10 @@ class _PrimitiveController:
         if self.judge is not None:
             self.judge.on_step(step)
         verdicts: List[object] = []
-        self.agent.observe(tick, episode, obs, step)
-        if step.done:
+        if take_step(self.agent, obs, step).ending:  # aj_agent.tick, the one level
             self._closed = int(step.episode)
-            self.agent.end_episode()
             return None, verdicts
-        command = _decide(self.judge, self.agent, self.agent.propose(obs, tick, episode),
+        command = _decide(self.judge, self.agent, choose(self.agent, obs, tick, episode),
                           verdicts)
         return command, verdicts
 
