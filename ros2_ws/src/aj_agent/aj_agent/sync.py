@@ -2,8 +2,11 @@
 
 Each agent node is a thin rclpy shell around one *driver* of this module. The driver takes the
 node's inputs as plain values (sensor readings with their stamps, step events, decisions of the
-other levels, verdicts), calls the level's core handlers in the order of the tick protocol
-(:mod:`aj_agent.hierarchy`) and returns what the node must publish, as :class:`Out` records.
+other levels, verdicts), hands each tick's inputs, once complete, to the level's step of the
+tick protocol (Algorithm 2, :mod:`aj_agent.tick`: the same functions that
+:class:`aj_agent.hierarchy.HierarchicalAgent` composes in-process) and returns what the node
+must publish, as :class:`Out` records. The drivers only buffer, match stamps, answer repeats and
+give up waits; they call no core handler themselves.
 Keeping this logic here lets the tests drive the drivers with shuffled message orders and check
 that the decisions equal the batch runner's.
 
@@ -59,7 +62,8 @@ from dataclasses import dataclass
 import functools
 from typing import Any, Dict, List, Optional, Tuple
 
-from aj_agent.agents import REASON_EPISODE_END
+from aj_agent.tick import (Taken, choose, ends_episode, give_verdict, take_handback, take_step,
+                           take_termination)
 
 SENSORS = ('scan', 'velocity', 'recharge', 'battery')
 #: What a lockstep driver whose core ignores the readings (the random actor) still waits for:
@@ -185,7 +189,7 @@ class ObservationAssembler:
 
 class _Driver:
     """Shared bookkeeping: inputs keyed by (episode, tick), verdicts of the level's own
-    decisions, warnings."""
+    decisions, the choices of the level above, warnings; a taken tick's outputs."""
 
     def __init__(self, core, judged: bool, lockstep: bool, needs):
         if lockstep and not needs:
@@ -198,6 +202,10 @@ class _Driver:
         self.sensors = ObservationAssembler(needs)
         self._verdicts: Dict[Tuple[int, int], Any] = {}
         self._last_decision: Optional[Tuple[int, int]] = None
+        #: Choices of the level above by (episode, tick) (tactician: strategies; strategist:
+        #: root options), and the taken tick (key, stamp, obs) whose decision waits for one.
+        self._choices: Dict[Tuple[int, int], int] = {}
+        self._waiting: Optional[Tuple[Tuple[int, int], int, Any]] = None
         self._processed: Optional[Tuple[int, int]] = None   # newest input key taken
         self._stamp_keys: Dict[int, List[Tuple[int, int]]] = {}  # stamp -> tick keys seen
         #: Human-readable notes for the node's log (given-up verdicts, dropped inputs).
@@ -241,7 +249,7 @@ class _Driver:
             _bound(self._verdicts)
             return self.pump()
         if key == self._last_decision:  # realtime: use it at once
-            self.core.on_verdict(verdict)
+            give_verdict(self.core, verdict)
         return []
 
     def _index(self, stamp: int, key) -> int:
@@ -277,7 +285,7 @@ class _Driver:
                                  f'{self._last_decision[1]}; learning as if unjudged')
             self._last_decision = None
             return True
-        self.core.on_verdict(verdict)
+        give_verdict(self.core, verdict)
         return True
 
     def _missed(self, key, stamp: int) -> bool:
@@ -311,6 +319,48 @@ class _Driver:
         self._last_decision = key
         self.decisions += 1
         return Out('proposed', proposal, stamp)
+
+    def _answer(self, key, stamp, obs, taken: Taken) -> List[Out]:
+        """The outputs of tick ``key`` once the level took its input (``taken``): the status
+        for the level above, then the decision -- at once, or when the choice of the level
+        above has come (:meth:`_resume`)."""
+        out = [] if taken.status is None else [Out('status', taken.status, stamp)]
+        if taken.ending:
+            return out
+        if taken.waits:
+            self._waiting = (key, stamp, obs)
+            return out + self._resume()
+        return out + [self._decided(choose(self.core, obs, key[1], key[0]), key, stamp)]
+
+    def _given(self, option: int, tick: int, episode: int) -> None:
+        """Hold a choice of the level above for tick (episode, tick)."""
+        self._choices[(int(episode), int(tick))] = int(option)
+        _bound(self._choices)
+
+    def _resume(self) -> List[Out]:
+        """Decide the waiting tick once the choice of the level above for it is held; give
+        the wait up (lockstep) once the env has moved past the tick (:meth:`_moved_on`)."""
+        if self._waiting is None:
+            return []
+        key, stamp, obs = self._waiting
+        option = self._choices.pop(key, None)
+        if option is None:
+            if self.lockstep and self._moved_on(key, stamp):
+                self._waiting = None
+                self.warnings.append(self._gave_up(key))
+            return []
+        self._waiting = None
+        for k in [k for k in self._choices if k < key]:
+            del self._choices[k]
+        return [self._decided(choose(self.core, obs, key[1], key[0], option), key, stamp)]
+
+    def _moved_on(self, key, stamp: int) -> bool:
+        """Whether the env moved past waiting tick ``key`` (its choice will not come)."""
+        raise NotImplementedError
+
+    def _gave_up(self, key) -> str:
+        """The warning when the wait for the choice of tick ``key`` is given up."""
+        raise NotImplementedError
 
     def pump(self) -> List[Out]:
         raise NotImplementedError
@@ -347,19 +397,14 @@ class PrimitiveDriver(_Driver):
         return self.pump() if self.lockstep else []
 
     def _take(self, key, obs) -> List[Out]:
-        """Run the level on step ``key`` (its inputs are held)."""
+        """Run the level's step on step event ``key`` (its inputs are held)."""
         stamp, step = self._steps.pop(key)
         self._taken(key, stamp)
-        self.core.observe(int(step.tick), int(step.episode), obs, step)
-        if step.done:
-            self.core.end_episode()
-            return []
-        return [self._decided(self.core.propose(obs, int(step.tick), int(step.episode)), key,
-                              stamp)]
+        return self._answer(key, stamp, obs, take_step(self.core, obs, step))
 
     def _blocked(self) -> bool:
         """Something of the current tick is still missing (tactician: the strategy)."""
-        return False
+        return self._waiting is not None
 
     def pump(self) -> List[Out]:
         out: List[Out] = []
@@ -377,9 +422,6 @@ class PrimitiveDriver(_Driver):
                 break
             out += self._take(key, obs)
         return out
-
-    def _resume(self) -> List[Out]:
-        return []
 
     @_recorded
     def on_timer(self, now: int = 0) -> List[Out]:
@@ -416,53 +458,21 @@ class TacticianDriver(PrimitiveDriver):
     def __init__(self, core, judged=False, lockstep=True,
                  needs=('scan', 'velocity', 'recharge', 'battery')):
         super().__init__(core, judged, lockstep, needs)
-        self._strategies: Dict[Tuple[int, int], int] = {}
-        self._waiting: Optional[Tuple[Tuple[int, int], int, Any]] = None
 
     @_recorded
     def on_strategy(self, option: int, tick: int, episode: int) -> List[Out]:
-        self._strategies[(int(episode), int(tick))] = int(option)
-        _bound(self._strategies)
+        self._given(option, tick, episode)
         return self.pump() if self.lockstep else self._resume()
 
-    def _blocked(self) -> bool:
-        return self._waiting is not None
+    def _moved_on(self, key, stamp: int) -> bool:
+        # The env moved on without a command for this tick (it timed out): the strategy will
+        # not come (a restarted strategist skipped the tick). Go on without one; the next
+        # tick reports NO_OPTION and the strategist chooses.
+        return any(k > key for k in self._steps)
 
-    def _resume(self) -> List[Out]:
-        if self._waiting is None:
-            return []
-        key, stamp, obs = self._waiting
-        option = self._strategies.pop(key, None)
-        if option is None:
-            if self.lockstep and any(k > key for k in self._steps):
-                # The env moved on without a command for this tick (it timed out): the
-                # strategy will not come (a restarted strategist skipped the tick). Go on
-                # without one; the next tick reports NO_OPTION and the strategist chooses.
-                self._waiting = None
-                self.warnings.append(f'no strategy for episode {key[0]} tick {key[1]} came '
-                                     f'before the env moved on; asking again at the next tick')
-            return []
-        self._waiting = None
-        for k in [k for k in self._strategies if k < key]:
-            del self._strategies[k]
-        self.core.start(option, key[1])
-        return [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]
-
-    def _take(self, key, obs) -> List[Out]:
-        stamp, step = self._steps.pop(key)
-        self._taken(key, stamp)
-        termination = self.core.observe(int(step.tick), int(step.episode), obs, step)
-        out: List[Out] = []
-        if termination is not None:
-            out.append(Out('status', termination, stamp))
-        if step.done:
-            self.core.end_episode()
-            return out
-        if termination is not None:
-            self._waiting = (key, stamp, obs)
-            return out + self._resume()
-        return out + [self._decided(self.core.propose(obs, int(step.tick),
-                                                      int(step.episode)), key, stamp)]
+    def _gave_up(self, key) -> str:
+        return (f'no strategy for episode {key[0]} tick {key[1]} came before the env moved '
+                f'on; asking again at the next tick')
 
 
 class _StatusDriver(_Driver):
@@ -471,7 +481,6 @@ class _StatusDriver(_Driver):
     def __init__(self, core, judged, lockstep, needs):
         super().__init__(core, judged, lockstep, needs)
         self._statuses: Dict[Tuple[int, int], Tuple[int, Any]] = {}
-        self._waiting = None
 
     @_recorded
     def on_step(self, stamp: int, step) -> List[Out]:
@@ -491,9 +500,6 @@ class _StatusDriver(_Driver):
         _bound(self._statuses)
         return self.pump()
 
-    def _resume(self) -> List[Out]:
-        return []
-
     def pump(self) -> List[Out]:
         out: List[Out] = []
         while True:
@@ -505,7 +511,7 @@ class _StatusDriver(_Driver):
             if self._missed(key, stamp):
                 del self._statuses[key]
                 continue
-            ending = int(termination.reason) == REASON_EPISODE_END
+            ending = ends_episode(termination)
             later = len(self._statuses) > 1
             if ending:  # no decision follows: no readings needed
                 obs = self.sensors.neutral()
@@ -517,70 +523,42 @@ class _StatusDriver(_Driver):
                 break
             del self._statuses[key]
             self._taken(key, stamp)
-            out += self._take(key, stamp, termination, obs, ending)
+            out += self._answer(key, stamp, obs, self._take(self.core, termination))
         return out
 
-    def _take(self, key, stamp, termination, obs, ending) -> List[Out]:
-        raise NotImplementedError
+    #: The level's step of the tick on the status from below (aj_agent.tick).
+    _take = None
 
 
 class StrategistDriver(_StatusDriver):
     """Strategist: tactician status of tick k (+ root option after a hand-back) -> strategy."""
 
+    _take = staticmethod(take_termination)
+
     def __init__(self, core, judged=False, lockstep=True,
                  needs=('scan', 'velocity', 'recharge')):
         super().__init__(core, judged, lockstep, needs)
-        self._root_options: Dict[Tuple[int, int], int] = {}
 
     @_recorded
     def on_root_option(self, option: int, tick: int, episode: int) -> List[Out]:
-        self._root_options[(int(episode), int(tick))] = int(option)
-        _bound(self._root_options)
+        self._given(option, tick, episode)
         return self.pump()
 
-    def _resume(self) -> List[Out]:
-        if self._waiting is None:
-            return []
-        key, stamp, obs = self._waiting
-        option = self._root_options.pop(key, None)
-        if option is None:
-            if self.lockstep and self.sensors.newer_than(stamp):
-                # The env moved on without a command for this tick (it timed out): the root
-                # option will not come (a restarted root skipped the tick). The tactician,
-                # left without a strategy, reports NO_OPTION at a later tick: a new hand-back.
-                self._waiting = None
-                self.warnings.append(f'no root option for episode {key[0]} tick {key[1]} came '
-                                     f'before the env moved on; waiting for the next status')
-            return []
-        self._waiting = None
-        for k in [k for k in self._root_options if k < key]:
-            del self._root_options[k]
-        self.core.start_option(option, key[1])
-        return [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]
+    def _moved_on(self, key, stamp: int) -> bool:
+        # The env moved on without a command for this tick (it timed out): the root option
+        # will not come (a restarted root skipped the tick). The tactician, left without a
+        # strategy, reports NO_OPTION at a later tick: a new hand-back.
+        return self.sensors.newer_than(stamp)
 
-    def _take(self, key, stamp, termination, obs, ending) -> List[Out]:
-        out: List[Out] = []
-        handback = self.core.on_strategy_end(termination)
-        if handback is not None:
-            out.append(Out('status', handback, stamp))
-        if ending:
-            self.core.end_episode()
-            return out
-        if handback is not None:
-            self._waiting = (key, stamp, obs)
-            return out
-        return out + [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]
+    def _gave_up(self, key) -> str:
+        return (f'no root option for episode {key[0]} tick {key[1]} came before the env '
+                f'moved on; waiting for the next status')
 
 
 class RootDriver(_StatusDriver):
     """Root: strategist hand-back of tick k -> root option of tick k."""
 
+    _take = staticmethod(take_handback)
+
     def __init__(self, core, judged=False, lockstep=True, needs=('battery', 'recharge')):
         super().__init__(core, judged, lockstep, needs)
-
-    def _take(self, key, stamp, termination, obs, ending) -> List[Out]:
-        self.core.on_option_end(termination)
-        if ending:
-            self.core.end_episode()
-            return []
-        return [self._decided(self.core.propose(obs, key[1], key[0]), key, stamp)]

@@ -2,7 +2,7 @@
 
 `run_batch(spec)` plays `spec.episodes` episodes and returns the run's `RunMetrics`. It drives
 the components in the order of the graph's tick protocol (docs/ARCHITECTURE.md; the protocol
-itself is `aj_agent.hierarchy`), each component with its own generator
+itself is `aj_agent.tick`, composed by `aj_agent.hierarchy`), each component with its own generator
 `component_rng(spec.seed, name)`, so a lockstep graph run of the same spec gives the same
 episodes, step for step.
 """
