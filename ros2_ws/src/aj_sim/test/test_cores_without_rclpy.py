@@ -22,7 +22,7 @@ CORES = [
     'aj_sim.world', 'aj_sim.config', 'aj_sim.dynamics', 'aj_sim.sensors', 'aj_sim.battery',
     'aj_sim.env', 'aj_sim.directions', 'aj_sim.seeding', 'aj_sim.gym_env',
     'aj_agent.sarsa', 'aj_agent.discretise', 'aj_agent.agents', 'aj_agent.hierarchy',
-    'aj_agent.sync', 'aj_agent.agent_config',
+    'aj_agent.sync', 'aj_agent.tick', 'aj_agent.agent_config',
     'aj_judge.judge', 'aj_judge.level', 'aj_judge.presets', 'aj_judge.gym_wrapper',
     'aj_bringup.metrics', 'aj_bringup.presets', 'aj_bringup.batch', 'aj_bringup.gym_demo',
 ]
