@@ -62,3 +62,16 @@ def test_the_unsafe_speed_counts_only_hard_bounces():
 def test_a_bad_judge_settings_file_is_one_error_line(tmp_path, command, text, needle):
     line = refuses_settings_file(tmp_path, command, '--judge-config', text, needle)
     assert line.startswith(f'error: {tmp_path / "settings.yaml"}: '), line
+
+
+def test_an_experiment_resumes_only_with_the_judge_settings_it_ran_with(tmp_path):
+    """The judge settings define a trial: resuming without them (or with others) is refused."""
+    from aj_bringup.experiment import run_experiment
+    settings = tmp_path / 'judge.yaml'
+    settings.write_text(SETTINGS)
+    common = dict(episodes=1, trials=1, workers=1, max_steps=20, out=str(tmp_path / 'exp'),
+                  report=False, quiet=True)
+    assert run_experiment('shrl', judge_config=str(settings), **common) == 0
+    assert run_experiment('shrl', judge_config=str(settings), **common) == 0  # resumes
+    with pytest.raises(ValueError, match='holds a trial run with judge_config'):
+        run_experiment('shrl', **common)

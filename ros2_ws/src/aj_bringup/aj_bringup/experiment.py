@@ -94,9 +94,10 @@ def is_done(task: Task) -> bool:
 
 #: The run.json fields that define a trial; a resumed experiment must ask for the same ones.
 DEFINING = ('preset', 'episodes', 'seed', 'judged_levels', 'judge_row', 'battery', 'world',
-            'max_steps', 'agent_config', 'sim_config', 'load_tables', 'greedy', 'freeze')
+            'max_steps', 'agent_config', 'sim_config', 'load_tables', 'greedy', 'freeze',
+            'judge_config')
 #: DEFINING keys that run.json holds only when set, with the value their absence means.
-OPTIONAL = {'load_tables': None, 'greedy': False, 'freeze': False}
+OPTIONAL = {'load_tables': None, 'greedy': False, 'freeze': False, 'judge_config': None}
 
 
 def check_resumable(task: Task) -> None:
