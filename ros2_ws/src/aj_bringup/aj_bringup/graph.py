@@ -380,8 +380,6 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
     bag_dir = None
     if record:
         bag_dir = os.path.join(run_dir, 'bag') if out else os.path.join('bags', name)
-        if os.path.exists(bag_dir):
-            raise ValueError(f'--out: {bag_dir} exists already; choose another folder')
     specs = prepare_graph(spec, run_dir, bag_dir, respawn)
     group = NodeGroup(specs, os.path.join(run_dir, 'logs'), env=_child_env())
     stream.write(f'aj run {spec.preset}: {spec.episodes} episodes, seed {spec.seed}, '
@@ -440,7 +438,9 @@ def prepare_graph(spec: RunSpec, run_dir: str, bag_dir: str | None, respawn: boo
     """Create `run_dir`, write its parameter file (`params.yaml`) and return the NodeSpecs of
     the run: what `aj run` starts and what `launch/shrl.launch.py` hands to ros2 launch.
     `runner`: the env also waits for the runner's step subscription (False under ros2 launch,
-    where there is no runner)."""
+    where there is no runner). ValueError if `bag_dir` exists (a bag is never overwritten)."""
+    if bag_dir is not None and os.path.exists(bag_dir):
+        raise ValueError(f'--out: {bag_dir} exists already; choose another folder')
     os.makedirs(run_dir, exist_ok=True)
     params_file = os.path.abspath(os.path.join(run_dir, 'params.yaml'))
     specs = graph_nodes(spec, params_file, bag_dir, respawn)

@@ -36,8 +36,6 @@ def nodes(context):
     spec = RunSpec(preset=value['preset'], mode=value['mode'], **numbers).validate()
     out = value['out']
     bag_dir = os.path.join(out, 'bag') if value['record'] == 'true' else None
-    if bag_dir is not None and os.path.exists(bag_dir):
-        raise ValueError(f'out: {bag_dir} exists already; choose another folder')
     specs = prepare_graph(spec, out, bag_dir, runner=False)
     return [Node(package=s.package, executable=s.executable, name=s.name,
                  namespace=s.namespace, parameters=[s.params_file, dict(s.params)],
