@@ -10,13 +10,15 @@ files; `batch.check_tables` also makes the load once, on a scratch controller, b
 node or trial starts, so a table of another preset or shape is one ValueError naming the file.
 """
 
-import json
 import os
+from pathlib import Path
 
 from aj_agent.agents import save_path
+from aj_bringup.run_folder import RUN_JSON, read_meta
+from aj_sim.directions import LEVELS
 
 #: Learners with tables, per actor.
-LEARNERS = {'random': (), 'flat': ('flat',), 'hrl': ('tactician', 'strategist', 'root')}
+LEARNERS = {'random': (), 'flat': ('flat',), 'hrl': LEVELS}
 
 
 def judge_table_name(level: str) -> str:
@@ -44,20 +46,16 @@ def check(spec) -> None:
         raise ValueError(f'--load-tables: not a folder: {folder}')
     if not LEARNERS[spec.agent]:
         raise ValueError(f'--load-tables: the {spec.preset} actor has no tables to load')
-    run_json = os.path.join(folder, 'run.json')
-    if os.path.isfile(run_json):
-        try:
-            with open(run_json) as f:
-                preset = json.load(f).get('preset')
-        except (OSError, ValueError, AttributeError) as exc:
-            raise ValueError(f'{run_json}: cannot read: {exc}') from None
+    run_json = Path(folder) / RUN_JSON
+    if run_json.is_file():
+        preset = read_meta(run_json).get('preset')  # RunFormatError (a ValueError) names it
         if preset != spec.preset:
             raise ValueError(f'{run_json}: tables of preset {preset!r}, this run is preset '
                              f'{spec.preset!r}')
-    needed = {**learner_files(spec), **{f'judge/{k}': v for k, v in judge_files(spec).items()}}
-    for path in needed.values():
+    needed = [*learner_files(spec).values(), *judge_files(spec).values()]
+    for path in needed:
         if not os.path.isfile(path):
-            names = ', '.join(os.path.basename(p) for p in needed.values())
+            names = ', '.join(os.path.basename(p) for p in needed)
             raise ValueError(f'{path}: no such file; the {spec.preset} run loads {names}')
 
 
