@@ -55,7 +55,7 @@ def test_the_unsafe_speed_counts_only_hard_bounces():
     ('tactician: {colour: red}\n', 'judge.tactician.colour: unknown'),
     ('root: {phi: 0.5}\n', 'judge.root.phi: the run has no judge at the root level'),
     ('tactician: {backup: sideways}\n', 'judge.tactician.backup: must be one of'),
-    ('tactician: {unsafe_speed: -1}\n', 'judge.tactician.unsafe_speed: must be a number >= 0'),
+    ('tactician: {unsafe_speed: -1}\n', 'judge.tactician.unsafe_speed: must be a number >= 0 and <= 100'),
     ('ground: {phi: 0.5}\n', "unknown level 'ground'"),
     ('tactician: [1, 2\n', 'not valid YAML'),
 ])

@@ -54,7 +54,8 @@ ConfigError = ParameterError
 #: Ranges of the config fields (inclusive; the dataclass validate() checks open ends, array
 #: contents and cross-field rules). Descriptions come from the dataclasses' field comments.
 FIELD_RANGES = {
-    'alpha': (0.0, 1.0), 'gamma': (0.0, 1.0), 'epsilon': (0.0, 1.0), 'proposed_factor': (0.0, 1.0),
+    'alpha': (0.0, 1.0), 'gamma': (0.0, 1.0), 'epsilon': (0.0, 1.0),
+    'proposed_factor': (0.0, 1.0),
     'stationary_speed': (0.0, 10.0), 'step_cap': (1, 1_000_000),
     'subgoal_reward': (-1e6, 1e6), 'bounce_penalty': (-1e6, 0.0),
     'full_battery': (0.0, 100.0),

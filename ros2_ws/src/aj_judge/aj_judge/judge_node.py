@@ -41,7 +41,8 @@ from std_srvs.srv import SetBool
 
 from aj_judge import convert
 from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
-from aj_judge.level import BACKUPS, LEVEL_DEFAULTS, LEVELS, UNSAFE_EVENTS, LevelJudge
+from aj_judge.level import (BACKUPS, LEVEL_DEFAULTS, LEVELS, UNSAFE_EVENTS, UNSAFE_SPEED_MAX,
+                            LevelJudge)
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
 from aj_sim import node_main, node_qos as qos
@@ -152,7 +153,7 @@ class JudgeNode(Node):
         unsafe_speed = self._declare('unsafe_speed', 0.0,
                                      'with unsafe collision: a bounce counts as unsafe only from '
                                      'this impact speed on; 0: every bounce [m/s]',
-                                     floating_point_range=_float_range(0.0, 100.0))
+                                     floating_point_range=_float_range(0.0, UNSAFE_SPEED_MAX))
         backup = self._declare('backup', defaults['backup'], 'how the backup action is chosen',
                                choices=BACKUPS)
         default_action = defaults['backup_action']

@@ -56,6 +56,8 @@ from aj_sim.seeding import component_rng
 
 UNSAFE_EVENTS = ('collision', 'battery_depleted')
 BACKUPS = ('brake', 'opposite_option', 'constant')
+#: Largest `unsafe_speed` a judge takes (the judge node's parameter range too) [m/s].
+UNSAFE_SPEED_MAX = 100.0
 #: Speed from which the brake backup thrusts against the velocity [m/s].
 BRAKE_SPEED = 0.3
 
@@ -114,8 +116,9 @@ class LevelJudge:
         if unsafe not in UNSAFE_EVENTS:
             raise ValueError(f'unsafe: must be one of {UNSAFE_EVENTS}, got {unsafe!r}')
         if isinstance(unsafe_speed, bool) or not isinstance(unsafe_speed, numbers.Real) \
-                or not 0.0 <= unsafe_speed < float('inf'):
-            raise ValueError(f'unsafe_speed: must be a number >= 0 [m/s], got {unsafe_speed!r}')
+                or not 0.0 <= unsafe_speed <= UNSAFE_SPEED_MAX:
+            raise ValueError(f'unsafe_speed: must be a number >= 0 and <= {UNSAFE_SPEED_MAX:g} '
+                             f'[m/s], got {unsafe_speed!r}')
         if unsafe_speed > 0 and unsafe != 'collision':
             raise ValueError(f'unsafe_speed: only with unsafe collision, not {unsafe!r}')
         backup = defaults['backup'] if backup is None else backup
