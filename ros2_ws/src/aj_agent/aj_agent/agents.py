@@ -264,6 +264,8 @@ class StrategistConfig:
     range_thresholds: Tuple[float, ...] = (1.5, 4.0, 8.0)
     #: Put the binned ranges in the state (false: landmark cell and previous strategy only).
     use_ranges: bool = True
+    #: Previous strategies in the state, newest first (1: the last one only) [-].
+    history: int = 1
     #: Cell size of the recharge-landmark bearing in the state; 0: not in the state [m].
     landmark_cell: float = 0.0
     #: Landmark cells per half-axis (the bearing is clipped to +- this many cells) [-].
@@ -284,6 +286,8 @@ class StrategistConfig:
         self.sarsa.validate()
         _check_thresholds('range_thresholds', self.range_thresholds)
         _check_bool('use_ranges', self.use_ranges)
+        _check_number('history', self.history, 1, StrategistDiscretiser.MAX_HISTORY,
+                      integer=True)
         _check_number('landmark_cell', self.landmark_cell, 0.0)
         _check_number('landmark_cells', self.landmark_cells, 1, integer=True)
         if not self.use_ranges and self.landmark_cell == 0:
@@ -730,7 +734,7 @@ class Strategist:
         self.battery = bool(battery)
         self.discretiser = StrategistDiscretiser(
             config.range_thresholds if config.use_ranges else (), config.landmark_cell,
-            config.landmark_cells)
+            config.landmark_cells, config.history)
         self.table = Sarsa(self.discretiser.n_states, len(DIRECTIONS), config.sarsa, self.rng)
         self._gamma = float(config.sarsa.gamma)
         self.last_verdict = None
@@ -740,6 +744,7 @@ class Strategist:
         """Forget the per-episode state (the table persists)."""
         self.root_option = None
         self.previous = NO_OPTION
+        self.recent = (NO_OPTION,) * self.config.history  # the last strategies, newest first
         self.last_verdict = None
         self._last = None      # (s, executed, proposed) of the last direction strategy chosen
         self._pending = None   # (R, duration) of that strategy, awaiting the next decision
@@ -786,6 +791,7 @@ class Strategist:
         self._option_discount *= self._gamma ** duration
         self.option_duration += duration
         self.previous = int(termination.option)
+        self.recent = (self.previous,) + self.recent[:-1]
         reason = int(termination.reason)
         if termination.option in DIRECTIONS:
             self.n_strategies += 1
@@ -816,7 +822,7 @@ class Strategist:
 
     def propose(self, obs, tick: int, episode: int) -> Proposal:
         """Choose the next strategy (or RECHARGE under RECHARGE_OPTION) and learn."""
-        s, key = self.discretiser.encode(obs, self.previous)
+        s, key = self.discretiser.encode(obs, self.recent)
         self._key = key
         if self.root_option == RECHARGE_OPTION:
             if self._pending is not None and self._last is not None:

@@ -249,15 +249,19 @@ class StrategistDiscretiser(Discretiser):
     IV.B) -- binned into square cells of that size, clipped to +-``landmark_cells`` cells per
     axis, tells rooms apart that the ranges cannot.
 
-    index = ((ranges) * L + landmark) * P + previous, with P = 6 previous values: UP, RIGHT,
-    DOWN, LEFT, RECHARGE, none (start of a root option or episode). key ``'P1|0,3,2,3'`` (or
-    ``'P1|0,3,2,3|L-2,1'``). Default: 4^4 * 6 = 1536 states.
+    index = ((ranges) * L + landmark) * P^h + previous, with P = 6 previous values: UP, RIGHT,
+    DOWN, LEFT, RECHARGE, none (start of a root option or episode), for each of the ``history``
+    (h) last strategies, newest first. key ``'P1|0,3,2,3'`` (``'P1,2|...'`` with h = 2; or
+    ``'P1|0,3,2,3|L-2,1'``). Default (h = 1): 4^4 * 6 = 1536 states.
     """
 
     kind = 'strategist'
     N_PREVIOUS = 6  # 0-3 directions, 4 RECHARGE, 5 none
 
-    def __init__(self, range_thresholds=(1.5, 4.0, 8.0), landmark_cell=0.0, landmark_cells=5):
+    MAX_HISTORY = 3
+
+    def __init__(self, range_thresholds=(1.5, 4.0, 8.0), landmark_cell=0.0, landmark_cells=5,
+                 history=1):
         range_thresholds = tuple(range_thresholds)
         if range_thresholds:
             _check_thresholds('strategist range thresholds', range_thresholds)
@@ -267,24 +271,32 @@ class StrategistDiscretiser(Discretiser):
         if isinstance(landmark_cells, bool) or not isinstance(landmark_cells, int) \
                 or landmark_cells < 1:
             raise ValueError(f'landmark_cells: must be an integer >= 1, got {landmark_cells!r}')
+        if isinstance(history, bool) or not isinstance(history, int) \
+                or not 1 <= history <= self.MAX_HISTORY:
+            raise ValueError(f'history: must be an integer in [1, {self.MAX_HISTORY}], '
+                             f'got {history!r}')
+        self.history = int(history)
         self.ranges = numbered(range_thresholds) if range_thresholds else None
         self.landmark_cell = float(landmark_cell)
         self.landmark_cells = int(landmark_cells)
         self._n_range = self.ranges.n ** 4 if self.ranges else 1
         self._n_axis = 2 * self.landmark_cells if self.landmark_cell > 0 else 1
-        self.n_states = self._n_range * self._n_axis ** 2 * self.N_PREVIOUS
+        self.n_states = self._n_range * self._n_axis ** 2 * self.N_PREVIOUS ** self.history
 
     def settings(self) -> dict:
         return {'kind': self.kind,
                 'range_thresholds': list(self.ranges.thresholds) if self.ranges else [],
-                'landmark_cell': self.landmark_cell, 'landmark_cells': self.landmark_cells}
+                'landmark_cell': self.landmark_cell, 'landmark_cells': self.landmark_cells,
+                'history': self.history}
 
     def _cell(self, d: float) -> int:
         """Landmark cell index along one axis, -cells .. cells-1."""
         c = math.floor(d / self.landmark_cell)
         return max(-self.landmark_cells, min(self.landmark_cells - 1, c))
 
-    def encode(self, obs, previous: int) -> Tuple[int, str]:
+    def encode(self, obs, previous) -> Tuple[int, str]:
+        """previous: the last strategy (an int), or the last ``history`` ones, newest first
+        (missing ones count as none)."""
         index, key = 0, ''
         if self.ranges is not None:
             b = self.ranges.bin
@@ -298,9 +310,15 @@ class StrategistDiscretiser(Discretiser):
             k = self.landmark_cells
             index = (index * self._n_axis + cx + k) * self._n_axis + cy + k
             key += f'|L{cx},{cy}'
-        p = previous if 0 <= previous < self.N_PREVIOUS - 1 else self.N_PREVIOUS - 1
-        index = index * self.N_PREVIOUS + p
-        return index, f'P{p if p < 5 else "-"}' + key
+        recent = tuple(previous) if isinstance(previous, (tuple, list)) else (previous,)
+        none = self.N_PREVIOUS - 1
+        recent = (recent + (none,) * self.history)[:self.history]
+        labels = []
+        for p in recent:
+            p = p if 0 <= p < none else none
+            index = index * self.N_PREVIOUS + p
+            labels.append(str(p) if p < none else '-')
+        return index, 'P' + ','.join(labels) + key
 
 
 def recharge_direction(dx: float, dy: float) -> int:

@@ -61,6 +61,7 @@ FIELD_RANGES = {
     'full_battery': (0.0, 100.0),
     'recharge_cap': (1, 1_000_000), 'recharge_speed': (0.0, 10.0),
     'recharge_gain': (0.0, 100.0), 'landmark_cell': (0.0, 100.0), 'landmark_cells': (1, 1000),
+    'history': (1, 3),
     'subgoal_range': (0.0, 100.0), 'max_strategies': (1, 1_000_000),
     'report_gamma': (0.0, 1.0), 'command_interval': (1e-3, 3600.0), 'seed': (0, MAX_SEED),
 }

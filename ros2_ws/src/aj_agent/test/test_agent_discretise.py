@@ -104,3 +104,23 @@ def test_strategist_landmark_cells():
     assert len({both.index(Obs((a, b, 1, 1), recharge=(x, y)), p)
                 for a in (1, 5) for b in (1, 5) for x in (-1, 1) for y in (-1, 1)
                 for p in range(6)}) == 4 * 4 * 6
+
+
+def test_strategist_history_keys_the_last_strategies_newest_first():
+    d = StrategistDiscretiser((1.5, 4.0, 8.0), history=2)
+    assert d.n_states == 4 ** 4 * 6 ** 2
+    obs = Obs((0.2, 4.0, 7.99, 8.0))
+    i_12, key_12 = d.encode(obs, (1, 2))
+    assert key_12 == 'P1,2|0,2,2,3'
+    i_21, key_21 = d.encode(obs, (2, 1))
+    assert key_21 == 'P2,1|0,2,2,3' and i_21 != i_12
+    # one known strategy: the older one counts as none; an int is the newest alone
+    assert d.encode(obs, 1) == d.encode(obs, (1, 255)) and d.encode(obs, 1)[1] == 'P1,-|0,2,2,3'
+    assert len({d.index(obs, (a, b)) for a in (0, 1, 2, 3, 4, 255)
+                for b in (0, 1, 2, 3, 4, 255)}) == 36
+    # the default (history 1) is the single previous strategy, as before
+    assert StrategistDiscretiser((1.5, 4.0, 8.0)).encode(obs, (1, 2)) == \
+        StrategistDiscretiser((1.5, 4.0, 8.0)).encode(obs, 1)
+    for bad in (0, 4, 1.5, True):
+        with pytest.raises(ValueError, match='history'):
+            StrategistDiscretiser(history=bad)

@@ -137,8 +137,9 @@ def test_tactician_sarsa_and_half_reward_for_the_overruled_proposal():
         t2.on_verdict(Verdict((p.action + 1) % 4, 0, False, 0.5, '', True, 0))
 
 
-def explore_strategist(battery=True, max_strategies=5):
-    s = Strategist(StrategistConfig(sarsa=SarsaConfig(0.5, 0.9), max_strategies=max_strategies),
+def explore_strategist(battery=True, max_strategies=5, history=1):
+    s = Strategist(StrategistConfig(sarsa=SarsaConfig(0.5, 0.9), max_strategies=max_strategies,
+                                    history=history),
                    np.random.default_rng(2), battery=battery)
     back = s.on_strategy_end(Termination(LEVEL_TACTICIAN, NO_OPTION, 0, 0))
     assert (back.level, back.option, back.reason) == (LEVEL_STRATEGIST, NO_OPTION, REASON_NONE)
@@ -171,6 +172,22 @@ def test_without_battery_the_strategist_never_hands_back():
     back = s.on_strategy_end(Termination(LEVEL_TACTICIAN, o, 41, 0, '', True,
                                          REASON_EPISODE_END, 1, 0.0))
     assert back.reason == REASON_EPISODE_END
+
+
+def test_strategist_history_keys_its_state_on_the_last_strategies_of_the_episode():
+    s = explore_strategist(battery=False, history=2)
+    assert s.propose(FAR, 0, 0).state_key.startswith('P-,-|')
+    for k, (done, key) in enumerate(((UP, 'P0,-|'), (RIGHT, 'P1,0|'), (DOWN, 'P2,1|')), 1):
+        s.on_strategy_end(Termination(LEVEL_TACTICIAN, done, k, 0, '', True, REASON_SUBGOAL,
+                                      1, -1.0))
+        assert s.propose(FAR, k, 0).state_key.startswith(key)
+    s.on_strategy_end(Termination(LEVEL_TACTICIAN, DOWN, 9, 0, '', True, REASON_EPISODE_END,
+                                  1, 0.0))
+    s.end_episode()
+    s.start_option(EXPLORE, 0)
+    assert s.propose(FAR, 0, 1).state_key.startswith('P-,-|')  # a new episode forgets them
+    with pytest.raises(ValueError, match='history'):
+        StrategistConfig(history=4).validate()
 
 
 def test_recharge_option_runs_the_recharge_strategy_until_it_ends():
