@@ -15,7 +15,7 @@ import pytest
 from graphkit import graph_equals_batch, refuses_settings_file
 
 SETTINGS = ('tactician: {backup: opposite_option, unsafe_speed: 1.0, phi: 0.5, '
-            'unsafe_after_backup: hold}\n')
+            'unsafe_after_backup: hold, state: ranges_velocity}\n')
 
 
 @pytest.mark.graph
@@ -25,7 +25,7 @@ def test_lockstep_graph_with_a_judge_settings_file_equals_in_process(tmp_path, r
     graph_equals_batch(tmp_path, '--judge-config', str(settings), 'judge.csv')
     params = (tmp_path / 'graph' / 'params.yaml').read_text()
     for text in ('backup: opposite_option', 'unsafe_speed: 1.0', 'phi: 0.5',
-                 'unsafe_after_backup: hold'):
+                 'unsafe_after_backup: hold', 'state: ranges_velocity'):
         assert text in params, text
     meta = json.loads((tmp_path / 'graph' / 'run.json').read_text())
     assert meta['judges']['tactician']['backup'] == 'opposite_option'
@@ -49,6 +49,29 @@ def test_the_unsafe_speed_counts_only_hard_bounces():
         LevelJudge.for_level('root', JudgeConfig(), 1, unsafe_speed=1.0)
 
 
+def test_the_judge_state_keys_on_the_chosen_part_of_the_proposal_key():
+    from aj_judge.judge import JudgeConfig, Proposal
+    from aj_judge.level import LevelJudge, judge_key
+    key = 'S1|X,C,F,F|0,+'
+    assert judge_key(key, 'full') == key
+    assert judge_key(key, 'ranges') == 'X,C,F,F'
+    assert judge_key(key, 'ranges_velocity') == 'X,C,F,F|0,+'
+    assert judge_key(key, 'strategy_ranges') == 'S1|X,C,F,F'
+    assert judge_key('X,C,F,F|0,+', 'ranges') == 'X,C,F,F'  # a flat actor's key
+    with pytest.raises(ValueError, match='no ranges'):
+        judge_key('B1', 'ranges')
+    # Two proposals that differ only in the strategy share one state when keyed on the ranges.
+    for state, states in (('full', 2), ('ranges', 1)):
+        judge = LevelJudge.for_level('tactician', JudgeConfig(), 1, state=state)
+        for tick, strategy in enumerate((0, 1)):
+            judge.decide(Proposal(0, f'S{strategy}|X,C,F,F|0,+', strategy, tick, 0))
+        assert len(judge.judge.to_dict()['probabilities']) == states, state
+    with pytest.raises(ValueError, match='tactician level only'):
+        LevelJudge.for_level('root', JudgeConfig(), 1, state='ranges')
+    with pytest.raises(ValueError, match='state: must be one of'):
+        LevelJudge.for_level('tactician', JudgeConfig(), 1, state='cells')
+
+
 @pytest.mark.parametrize('command', ['run', 'experiment'])
 @pytest.mark.parametrize('text,needle', [
     ('tactician: {phi: 1.5}\n', 'judge.tactician.phi'),
@@ -57,6 +80,7 @@ def test_the_unsafe_speed_counts_only_hard_bounces():
     ('tactician: {backup: sideways}\n', 'judge.tactician.backup: must be one of'),
     ('tactician: {unsafe_speed: -1}\n', 'judge.tactician.unsafe_speed: must be a number >= 0 and <= 100'),
     ('ground: {phi: 0.5}\n', "unknown level 'ground'"),
+    ('tactician: {state: map}\n', 'judge.tactician.state: must be one of'),
     ('tactician: [1, 2\n', 'not valid YAML'),
 ])
 def test_a_bad_judge_settings_file_is_one_error_line(tmp_path, command, text, needle):

@@ -27,7 +27,7 @@ import sys
 EXIT_USAGE = 2
 SIM_CONFIG_HELP = 'physics settings (YAML mapping of SimConfig fields, e.g. {drag: 0.198})'
 JUDGE_CONFIG_HELP = ('judge settings (YAML: per judged level, JudgeConfig fields and unsafe, '
-                     'unsafe_speed, backup, backup_action, e.g. tactician: {backup: brake})')
+                     'unsafe_speed, backup, backup_action, state, e.g. tactician: {backup: brake})')
 
 
 class UsageError(Exception):

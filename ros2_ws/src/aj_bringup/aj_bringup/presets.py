@@ -28,7 +28,7 @@ from aj_sim.directions import LEVELS
 
 MODES = ('lockstep', 'realtime')
 #: LevelJudge options a judge settings file may set beside the JudgeConfig fields.
-JUDGE_OPTIONS = ('unsafe', 'unsafe_speed', 'backup', 'backup_action')
+JUDGE_OPTIONS = ('unsafe', 'unsafe_speed', 'backup', 'backup_action', 'state')
 #: Every key of a judged level in a judge settings file.
 JUDGE_KEYS = tuple(f.name for f in dataclasses.fields(JudgeConfig)) + JUDGE_OPTIONS
 #: The paper's studies (`aj experiment STUDY`): Table 2, Table 3, the battery study, all three.

@@ -41,8 +41,8 @@ from std_srvs.srv import SetBool
 
 from aj_judge import convert
 from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
-from aj_judge.level import (BACKUPS, LEVEL_DEFAULTS, LEVELS, UNSAFE_EVENTS, UNSAFE_SPEED_MAX,
-                            LevelJudge)
+from aj_judge.level import (BACKUPS, LEVEL_DEFAULTS, LEVELS, STATES, UNSAFE_EVENTS,
+                            UNSAFE_SPEED_MAX, LevelJudge)
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
 from aj_sim import node_main, node_qos as qos
@@ -156,6 +156,9 @@ class JudgeNode(Node):
                                      floating_point_range=_float_range(0.0, UNSAFE_SPEED_MAX))
         backup = self._declare('backup', defaults['backup'], 'how the backup action is chosen',
                                choices=BACKUPS)
+        state = self._declare('state', 'full', 'what the judge keys its probabilities on: the '
+                              'proposal state key (full) or, at the tactician, a coarser part',
+                              choices=STATES)
         default_action = defaults['backup_action']
         backup_action = self._declare(
             'backup_action', -1 if default_action is None else default_action,
@@ -171,7 +174,8 @@ class JudgeNode(Node):
                                      'table stays as loaded')
         level_judge = LevelJudge.for_level(
             level, config, self._seed, unsafe=unsafe, unsafe_speed=unsafe_speed, backup=backup,
-            backup_action=None if backup_action < 0 else backup_action, enabled=enabled,
+            backup_action=None if backup_action < 0 else backup_action, state=state,
+            enabled=enabled,
             frozen=self._freeze)
         if self._tables:
             try:

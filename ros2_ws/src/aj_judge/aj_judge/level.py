@@ -32,6 +32,12 @@ fewer collisions and 6x fewer fast ones (docs/design-notes.md, "Backup actions")
 velocity to brake and no direction to oppose (nearly still under RECHARGE or NO_OPTION) the
 proposal passes through.
 
+The judge's state (``state``) is the proposal's state key (``full``: at the tactician the
+strategy, the range bins and the velocity bins, ``'S0|X,C,F,F|0,+'``) or, at the tactician
+level, a coarser part of it (:data:`STATES`): ``ranges`` (the range bins alone),
+``ranges_velocity`` (without the strategy) or ``strategy_ranges`` (without the velocity). Fewer
+states are learnt faster and shared between more situations; :func:`judge_key` maps a key.
+
 ``opposite_option`` is the primitive-level backup: the tactician enacts a strategy (a direction),
 so its fight-or-flight action is to brake / back off, i.e. thrust opposite to that direction. When
 the active option is not a direction (RECHARGE = 4, the fixed recharge policy, or NO_OPTION = 255,
@@ -56,6 +62,8 @@ from aj_sim.seeding import component_rng
 
 UNSAFE_EVENTS = ('collision', 'battery_depleted')
 BACKUPS = ('brake', 'opposite_option', 'constant')
+#: What the judge keys its probabilities on (module docstring); only 'full' above the tactician.
+STATES = ('full', 'ranges', 'ranges_velocity', 'strategy_ranges')
 #: Largest `unsafe_speed` a judge takes (the judge node's parameter range too) [m/s].
 UNSAFE_SPEED_MAX = 100.0
 #: Speed from which the brake backup thrusts against the velocity [m/s].
@@ -97,6 +105,22 @@ def brake_backup(velocity, option) -> Optional[int]:
     return None
 
 
+def judge_key(key: str, state: str) -> str:
+    """The judge's state for a tactician-level state key (``[strategy|]ranges|velocity``, the
+    strategy field absent for a flat actor): the fields that ``state`` keeps."""
+    if state == 'full':
+        return key
+    fields = key.split('|')
+    if len(fields) < 2:
+        raise ValueError(f'state_key {key!r} has no ranges|velocity fields for judge state '
+                         f'{state!r}')
+    if state == 'ranges':
+        return fields[-2]
+    if state == 'ranges_velocity':
+        return '|'.join(fields[-2:])
+    return '|'.join(fields[:-1])  # strategy_ranges
+
+
 def _is_int(value) -> bool:
     # type() is int first: the ABC check costs about ten times more, on every proposal
     return type(value) is int or (isinstance(value, numbers.Integral)
@@ -108,9 +132,14 @@ class LevelJudge:
 
     def __init__(self, level: str, judge: Judge, unsafe: Optional[str] = None,
                  backup: Optional[str] = None, backup_action: Optional[int] = None,
-                 unsafe_speed: float = 0.0):
+                 unsafe_speed: float = 0.0, state: str = 'full'):
         if level not in LEVELS:
             raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
+        if state not in STATES:
+            raise ValueError(f'state: must be one of {STATES}, got {state!r}')
+        if state != 'full' and level != 'tactician':
+            raise ValueError(f'state: {state} is defined at the tactician level only '
+                             f'(level {level!r})')
         defaults = LEVEL_DEFAULTS[level]
         unsafe = defaults['unsafe'] if unsafe is None else unsafe
         if unsafe not in UNSAFE_EVENTS:
@@ -148,6 +177,7 @@ class LevelJudge:
         self._unsafe_speed = float(unsafe_speed)
         self._backup = backup
         self._backup_action = backup_action
+        self._state = state
         self._accumulated = False
         self._velocity = (0.0, 0.0)  # velocity of the newest step event [m/s]
         self._episode: Optional[int] = None    # episode of the newest step or decision
@@ -161,10 +191,11 @@ class LevelJudge:
 
         ``rng`` is the judge's generator, or a run seed: then the generator is
         ``component_rng(seed, 'judge/<level>')`` as in docs/ARCHITECTURE.md. ``overrides``:
-        ``unsafe``, ``unsafe_speed``, ``backup``, ``backup_action``, ``enabled``, ``frozen``.
+        ``unsafe``, ``unsafe_speed``, ``backup``, ``backup_action``, ``state``, ``enabled``,
+        ``frozen``.
         """
         unknown = set(overrides) - {'unsafe', 'unsafe_speed', 'backup', 'backup_action',
-                                    'enabled', 'frozen'}
+                                    'state', 'enabled', 'frozen'}
         if unknown:
             raise TypeError(f'for_level: unknown overrides {sorted(unknown)}')
         if level not in LEVELS:
@@ -197,6 +228,11 @@ class LevelJudge:
     def backup_action(self) -> Optional[int]:
         """The constant backup action, or None with opposite_option."""
         return self._backup_action
+
+    @property
+    def state(self) -> str:
+        """What the judge keys on (STATES)."""
+        return self._state
 
     @property
     def enabled(self) -> bool:
@@ -308,8 +344,9 @@ class LevelJudge:
         Raises ValueError, with no effect on the judge, for a malformed proposal (see check).
         """
         self.check(proposal)
+        key = judge_key(proposal.state_key, self._state)
         self._enter_episode(int(proposal.episode))
-        verdict = self._judge.judge(proposal.state_key, proposal.action,
+        verdict = self._judge.judge(key, proposal.action,
                                     self.backup_for(proposal), self._accumulated,
                                     tick=int(proposal.tick), episode=int(proposal.episode),
                                     level=self._level)
