@@ -9,6 +9,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from aj_bringup.experiment import run_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -82,3 +84,54 @@ def test_resuming_with_other_settings_is_refused(tmp_path):
     assert line.startswith('error: ') and 'trial_1: holds a trial run with episodes 2' in line
     assert 'asks for 3' in line and 'Traceback' not in refused.stderr
     assert run_experiment('flat', episodes=2, out=str(out), **kw) == 0  # same flags: resumes
+
+
+def _children(pid: int) -> list:
+    """Pids of the multiprocessing pool workers whose parent is `pid` (from /proc)."""
+    found = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / 'stat').read_text()
+            cmdline = (entry / 'cmdline').read_bytes().decode(errors='replace')
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(')', 1)[1].split()[1])
+        if ppid == pid and 'spawn_main' in cmdline and 'resource_tracker' not in cmdline:
+            found.append(int(entry.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f'/proc/{pid}/stat').read_text()
+    except OSError:
+        return False
+    return stat.rsplit(')', 1)[1].split()[0] != 'Z'
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='parent-death signal: Linux')
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGKILL])
+def test_no_pool_worker_outlives_a_killed_experiment(sig):
+    """The local pool's workers die with the process that started them (a killed `aj
+    experiment` or `aj sweep` leaves no trial computing on; resume redoes it)."""
+    code = ('import time\nfrom aj_bringup.backends import run_unordered\n'
+            'list(run_unordered(time.sleep, [120, 120], 2))\n')
+    proc = subprocess.Popen([sys.executable, '-c', code], cwd=ROOT)
+    deadline = time.monotonic() + 60
+    workers = []
+    while time.monotonic() < deadline and len(workers) < 2:
+        time.sleep(0.2)
+        workers = _children(proc.pid)
+    assert len(workers) == 2, workers
+    time.sleep(1.0)  # the workers have run their initializer
+    proc.send_signal(sig)
+    proc.wait(timeout=30)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.2)
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert not left, f'pool workers {left} outlived their parent ({sig.name})'

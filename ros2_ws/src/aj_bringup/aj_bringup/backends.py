@@ -19,6 +19,8 @@ import multiprocessing
 import os
 import re
 
+from aj_bringup.procs import die_with_parent
+
 _LOCAL = re.compile(r'local:(\d+)')
 _REMOTE = re.compile(r'(tcp|tls)://[^\s/:]+:\d+')
 
@@ -37,13 +39,14 @@ def check_cluster(text: str) -> str:
 
 def run_unordered(fn, items: list, workers: int):
     """Yield fn(item) for every item, in the order they finish: in this process for one
-    worker, else in a pool of `workers` spawned processes (fn and items must pickle)."""
+    worker, else in a pool of `workers` spawned processes (fn and items must pickle) that
+    die with this one."""
     if workers <= 1:
         for item in items:
             yield fn(item)
         return
     ctx = multiprocessing.get_context('spawn')
-    with ctx.Pool(workers) as pool:
+    with ctx.Pool(workers, initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
         yield from pool.imap_unordered(fn, items)
 
 

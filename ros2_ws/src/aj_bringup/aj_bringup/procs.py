@@ -15,6 +15,7 @@ long as the group, as the runner's main thread does.)
 import collections
 import ctypes
 import dataclasses
+import functools
 import os
 import signal
 import subprocess
@@ -45,14 +46,14 @@ def _load_prctl():
 _PRCTL = _load_prctl()
 
 
-def _die_with_parent(parent: int):
-    """A preexec_fn: ask the kernel for PARENT_DEATH_SIGNAL when `parent` dies; exit at once if
-    it died already (between fork and prctl). Only async-signal-safe work after fork."""
-    def preexec() -> None:
+def die_with_parent(parent: int) -> None:
+    """Ask the kernel for PARENT_DEATH_SIGNAL when the parent dies (Linux; elsewhere nothing);
+    exit at once if `parent` died already. Only async-signal-safe work: it runs after fork
+    (a preexec_fn) and as the pool workers' initializer (aj_bringup.backends)."""
+    if _PRCTL is not None:
         _PRCTL(PR_SET_PDEATHSIG, int(PARENT_DEATH_SIGNAL), 0, 0, 0)
-        if os.getppid() != parent:
-            os._exit(1)
-    return preexec
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 def executable(package: str, name: str) -> str:
@@ -133,7 +134,7 @@ class NodeProcess:
 
     def start(self) -> None:
         with open(self.log_path, 'ab') as log:
-            preexec = None if _PRCTL is None else _die_with_parent(os.getpid())
+            preexec = None if _PRCTL is None else functools.partial(die_with_parent, os.getpid())
             self.process = subprocess.Popen(self.spec.command(), stdout=log,
                                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                             env=self.env, start_new_session=True,
