@@ -201,7 +201,8 @@ def test_a_plain_actor_in_front_of_our_judge_is_overruled_and_the_env_executes_i
 
 # -- a plain driver stands in for the env's sensors (realtime, best effort) ---------------
 def test_our_tactician_acts_on_best_effort_sensors_of_an_outside_driver(tmp_path):
-    from aj_agent.agents import StrategistConfig, Tactician, TacticianConfig
+    from aj_agent.configs import StrategistConfig, TacticianConfig
+    from aj_agent.tactician import Tactician
     from aj_msgs.msg import OptionChoice, PrimitiveCommand, StepEvent
     from aj_sim import convert
     from aj_sim.env import Observation

@@ -22,8 +22,8 @@ from typing import Dict, Union
 
 import yaml
 
-from aj_agent.agents import (FlatConfig, HierarchyConfig, RootConfig, StrategistConfig,
-                             TacticianConfig)
+from aj_agent.configs import (FlatConfig, HierarchyConfig, RootConfig, StrategistConfig,
+                              TacticianConfig)
 from aj_agent.sarsa import SarsaConfig
 
 SECTIONS = {'flat': FlatConfig, 'tactician': TacticianConfig, 'strategist': StrategistConfig,

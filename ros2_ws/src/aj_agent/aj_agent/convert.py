@@ -13,7 +13,7 @@ import messages).
 
 from __future__ import annotations
 
-from aj_agent.agents import Termination
+from aj_agent.options import Termination
 from aj_judge.convert import (command_from_proposal, option_from_proposal,  # noqa: F401
                               verdict_from_msg)
 from aj_msgs.msg import OptionChoice

@@ -46,8 +46,13 @@ import dataclasses
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple, Union
 
-from aj_agent.agents import (FlatAgent, FlatConfig, HierarchyConfig, RandomAgent, Root,
-                             Strategist, Tactician, save_path)
+from aj_agent.configs import FlatConfig, HierarchyConfig
+from aj_agent.flat_agent import FlatAgent
+from aj_agent.persistence import save_path
+from aj_agent.random_agent import RandomAgent
+from aj_agent.root import Root
+from aj_agent.strategist import Strategist
+from aj_agent.tactician import Tactician
 from aj_agent.tick import choose, give_verdict, take_handback, take_step, take_termination
 from aj_sim.directions import LEVELS
 from aj_sim.seeding import component_rng

@@ -35,6 +35,8 @@ from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from aj_agent.checks import check_rng
+
 FORMAT = 'aj_agent/q/1'
 
 #: Reward factor of the proposed action when a judge overruled it (paper Section III.A).
@@ -78,12 +80,6 @@ class SarsaConfig:
         return self
 
 
-def _check_rng(rng) -> np.random.Generator:
-    if not isinstance(rng, np.random.Generator):
-        raise TypeError(f'rng must be a numpy.random.Generator, got {type(rng).__name__}')
-    return rng
-
-
 class Sarsa:
     """A dense Q table with epsilon-greedy selection and the SARSA / SMDP-SARSA updates."""
 
@@ -93,7 +89,7 @@ class Sarsa:
             if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
                 raise ValueError(f'{name}: must be a positive integer, got {value!r}')
         self.config = config.validate()
-        self.rng = _check_rng(rng)
+        self.rng = check_rng(rng)
         self.n_states = int(n_states)
         self.n_actions = int(n_actions)
         self.q = np.full((self.n_states, self.n_actions), float(self.config.q_init))

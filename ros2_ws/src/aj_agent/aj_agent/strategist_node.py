@@ -1,6 +1,6 @@
 """The strategist as a node (HAM strategist, paper Fig. 9b): chooses strategies.
 
-Thin wrapper: :class:`aj_agent.agents.Strategist` driven by :class:`aj_agent.sync.
+Thin wrapper: :class:`aj_agent.strategist.Strategist` driven by :class:`aj_agent.sync.
 StrategistDriver`; plumbing and parameters in :mod:`aj_agent.node_common` (the StrategistConfig
 fields and ``battery``). ``subgoal_range`` and ``stationary_speed`` must be the tactician's
 (its first range threshold and its stationary speed): the parameter file gives both nodes the
@@ -11,7 +11,8 @@ same values. Subscribes ``scan``, ``velocity``, ``recharge``, ``step``, ``tactic
 
 import dataclasses
 
-from aj_agent.agents import Strategist, StrategistConfig, TacticianConfig
+from aj_agent.configs import StrategistConfig, TacticianConfig
+from aj_agent.strategist import Strategist
 from aj_agent.node_common import AgentNode, declare, declare_config, run
 from aj_agent.sync import StrategistDriver
 from aj_sim.seeding import component_rng

@@ -26,7 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
-from aj_agent.agents import REASON_EPISODE_END, Termination
+from aj_agent.options import REASON_EPISODE_END, Termination
 from aj_judge.judge import Proposal
 
 #: How a level starts the choice of the level above (Taken.waits): the tactician enacts a

@@ -6,8 +6,9 @@ import pytest
 
 from agent_fakes import Obs, Step
 from aj_agent import agent_config
-from aj_agent.agents import (FlatConfig, HierarchyConfig, Tactician, TacticianConfig,
-                             subgoal_holds)
+from aj_agent.configs import FlatConfig, HierarchyConfig, TacticianConfig
+from aj_agent.options import subgoal_holds
+from aj_agent.tactician import Tactician
 from aj_agent.discretise import StrategyFrameDiscretiser, from_settings
 from aj_agent.hierarchy import HierarchicalAgent
 from aj_agent.sarsa import Sarsa, SarsaConfig
@@ -130,7 +131,9 @@ def test_shipped_settings_files_load():
 
 
 def test_root_offers_recharge_only_below_a_full_battery():
-    from aj_agent.agents import EXPLORE, RECHARGE_OPTION, Root, RootConfig
+    from aj_agent.configs import RootConfig
+    from aj_agent.options import EXPLORE, RECHARGE_OPTION
+    from aj_agent.root import Root
     root = Root(RootConfig(), component_rng(1, 'root'), battery=True)
     assert root.available(Obs(battery=99.0)) == (EXPLORE,)
     assert root.available(Obs(battery=98.9)) is None

@@ -4,11 +4,15 @@ import numpy as np
 import pytest
 
 from agent_fakes import BoxEnv, Obs, Step, run_episodes
-from aj_agent.agents import (EXPLORE, LEVEL_STRATEGIST, LEVEL_TACTICIAN, RECHARGE_OPTION,
-                             REASON_EPISODE_END, REASON_HANDBACK, REASON_NONE,
-                             REASON_STEP_CAP, REASON_SUBGOAL, FlatAgent, FlatConfig,
-                             HierarchyConfig, Root, RootConfig, Strategist, StrategistConfig,
-                             Tactician, TacticianConfig, Termination, recharge_action)
+from aj_agent.configs import (FlatConfig, HierarchyConfig, RootConfig, StrategistConfig,
+                              TacticianConfig)
+from aj_agent.flat_agent import FlatAgent
+from aj_agent.options import (EXPLORE, LEVEL_STRATEGIST, LEVEL_TACTICIAN, REASON_EPISODE_END,
+                              REASON_HANDBACK, REASON_NONE, REASON_STEP_CAP, REASON_SUBGOAL,
+                              RECHARGE_OPTION, Termination)
+from aj_agent.root import Root
+from aj_agent.strategist import Strategist
+from aj_agent.tactician import Tactician, recharge_action
 from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
 from aj_agent.sarsa import SarsaConfig
 from aj_judge.judge import JudgeConfig, Verdict

@@ -14,8 +14,13 @@ import numpy as np
 import pytest
 
 from agent_fakes import Obs, Step
-from aj_agent.agents import (FlatAgent, FlatConfig, HierarchyConfig, RandomAgent,
-                             REASON_EPISODE_END, Root, Strategist, Tactician)
+from aj_agent.configs import FlatConfig, HierarchyConfig
+from aj_agent.flat_agent import FlatAgent
+from aj_agent.options import REASON_EPISODE_END
+from aj_agent.random_agent import RandomAgent
+from aj_agent.root import Root
+from aj_agent.strategist import Strategist
+from aj_agent.tactician import Tactician
 from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
 from aj_agent.sync import (TICK_MARKER, ObservationAssembler, PrimitiveDriver, RootDriver,
                            StrategistDriver, TacticianDriver)
@@ -307,7 +312,7 @@ def test_repeated_step_event_says_the_last_outputs_again_and_verdict_is_awaited(
 def test_episode_end_status_needs_no_readings():
     s = Strategist(HierarchyConfig().strategist, np.random.default_rng(0))
     d = StrategistDriver(s)
-    from aj_agent.agents import LEVEL_TACTICIAN, Termination
+    from aj_agent.options import LEVEL_TACTICIAN, Termination
     out = d.on_status(5, Termination(LEVEL_TACTICIAN, 0, 7, 0, '', True, REASON_EPISODE_END,
                                      3, -3.0))
     assert [o.kind for o in out] == ['status'] and out[0].payload.reason == REASON_EPISODE_END

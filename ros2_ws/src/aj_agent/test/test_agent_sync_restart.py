@@ -10,8 +10,10 @@ give that tick up once the env has moved on.
 import numpy as np
 
 from agent_fakes import Step
-from aj_agent.agents import (HierarchyConfig, LEVEL_TACTICIAN, REASON_EPISODE_END,
-                             REASON_NONE, Strategist, Tactician, Termination)
+from aj_agent.configs import HierarchyConfig
+from aj_agent.options import LEVEL_TACTICIAN, REASON_EPISODE_END, REASON_NONE, Termination
+from aj_agent.strategist import Strategist
+from aj_agent.tactician import Tactician
 from aj_agent.sync import ObservationAssembler, StrategistDriver, TacticianDriver
 from aj_sim.directions import NO_OPTION
 

@@ -172,8 +172,9 @@ def write_whole(folder: str, write) -> None:
 
 def save_tables(controller, folder: str) -> list:
     """Write what `controller` learnt into `folder`: each learner's Q tables
-    (`q_<level>.npz`, aj_agent.agents.save_path; none for random) and each judge's probability
-    table (`judge_<level>.json`, aj_judge.level.LevelJudge.save). Return the file names written."""
+    (`q_<level>.npz`, aj_agent.persistence.save_path; none for random) and each judge's
+    probability table (`judge_<level>.json`, aj_judge.level.LevelJudge.save). Return the file
+    names written."""
     before = set(os.listdir(folder))
     if hasattr(controller, 'save'):
         controller.save(folder)

@@ -1,7 +1,7 @@
 """Learnt tables into a run: the files a run needs from a trial folder, their checks, the load.
 
 `aj experiment --save-tables` keeps a trial's final tables in its folder: `q_<level>.npz` per
-learner (aj_agent.agents.save_path) and `judge_<level>.json` per judge. A run whose
+learner (aj_agent.persistence.save_path) and `judge_<level>.json` per judge. A run whose
 `RunSpec.tables` names such a folder starts from them. In-process, `load_into` hands each file
 to its level core's `load` (level, discretiser and shape checked by the core) and to its
 `LevelJudge.load`; in the graph every node gets its own file as its `tables` parameter and
@@ -13,7 +13,7 @@ node or trial starts, so a table of another preset or shape is one ValueError na
 import os
 from pathlib import Path
 
-from aj_agent.agents import save_path
+from aj_agent.persistence import save_path
 from aj_bringup.run_folder import RUN_JSON, read_meta
 from aj_sim.directions import LEVELS
 

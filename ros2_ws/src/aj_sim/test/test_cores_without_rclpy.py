@@ -21,8 +21,10 @@ PACKAGES = ('aj_sim', 'aj_agent', 'aj_judge', 'aj_bringup')
 CORES = [
     'aj_sim.world', 'aj_sim.config', 'aj_sim.dynamics', 'aj_sim.sensors', 'aj_sim.battery',
     'aj_sim.env', 'aj_sim.directions', 'aj_sim.seeding', 'aj_sim.gym_env',
-    'aj_agent.sarsa', 'aj_agent.discretise', 'aj_agent.agents', 'aj_agent.hierarchy',
-    'aj_agent.sync', 'aj_agent.tick', 'aj_agent.agent_config',
+    'aj_agent.sarsa', 'aj_agent.discretise', 'aj_agent.checks', 'aj_agent.options',
+    'aj_agent.configs', 'aj_agent.persistence', 'aj_agent.learner', 'aj_agent.random_agent',
+    'aj_agent.flat_agent', 'aj_agent.tactician', 'aj_agent.strategist', 'aj_agent.root',
+    'aj_agent.hierarchy', 'aj_agent.sync', 'aj_agent.tick', 'aj_agent.agent_config',
     'aj_judge.judge', 'aj_judge.level', 'aj_judge.presets', 'aj_judge.gym_wrapper',
     'aj_bringup.metrics', 'aj_bringup.presets', 'aj_bringup.batch', 'aj_bringup.gym_demo',
 ]
