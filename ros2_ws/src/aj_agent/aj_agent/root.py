@@ -62,9 +62,8 @@ class Root(OneTableLearner):
 
     def available(self, obs) -> Optional[Tuple[int, ...]]:
         """Options that may be chosen in obs (None: both): not RECHARGE_OPTION with a full
-        battery, where it would end at once -- a no-op the root could repeat for ever at -1 a
-        tick (measured before this mask: 3,056 of 3,504 root decisions in 20 shrl-battery
-        episodes were such recharges)."""
+        battery (``mask_full``), where it would end at once (docs/design-notes.md,
+        "Hierarchy")."""
         if self.config.mask_full and obs.battery >= self.config.full_battery:
             return (EXPLORE,)
         return None
