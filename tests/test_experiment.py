@@ -118,7 +118,8 @@ def test_no_pool_worker_outlives_a_killed_experiment(sig):
     experiment` or `aj sweep` leaves no trial computing on; resume redoes it)."""
     code = ('import time\nfrom aj_bringup.backends import run_unordered\n'
             'list(run_unordered(time.sleep, [120, 120], 2))\n')
-    proc = subprocess.Popen([sys.executable, '-c', code], cwd=ROOT)
+    # stderr: the killed pool's resource tracker warns of the semaphores it cleans up
+    proc = subprocess.Popen([sys.executable, '-c', code], cwd=ROOT, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     workers = []
     while time.monotonic() < deadline and len(workers) < 2:

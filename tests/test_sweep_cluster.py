@@ -108,7 +108,7 @@ def reference(tmp_path_factory):
 
 
 def same_runs(a: Path, b: Path) -> None:
-    """Same table and, trial by trial, the same files (run.json up to the wall time)."""
+    """Same table and, trial by trial, the same files (all but timing.json)."""
     assert (a / TABLE_CSV).read_bytes() == (b / TABLE_CSV).read_bytes()
     runs_a = sorted(p.parent.relative_to(a) for p in a.rglob('run.json'))
     assert runs_a == sorted(p.parent.relative_to(b) for p in b.rglob('run.json'))
@@ -116,9 +116,8 @@ def same_runs(a: Path, b: Path) -> None:
     for rel in runs_a:
         for name in FILES:
             assert filecmp.cmp(a / rel / name, b / rel / name, shallow=False), rel / name
-        ja, jb = (json.loads((x / rel / 'run.json').read_text()) for x in (a, b))
-        ja.pop('wall_seconds'), jb.pop('wall_seconds')
-        assert ja == jb
+        assert (a / rel / 'run.json').read_bytes() == (b / rel / 'run.json').read_bytes(), rel
+        assert json.loads((b / rel / 'timing.json').read_text())['wall_seconds'] > 0
     assert not list(b.rglob('*partial'))
 
 

@@ -30,7 +30,7 @@ import time
 import uuid
 
 from aj_bringup.presets import PRESETS, STUDIES, RunSpec
-from aj_bringup.run_folder import RUN_JSON, write_meta
+from aj_bringup.run_folder import RUN_JSON, write_meta, write_timing
 from aj_bringup.tables import judge_table_name
 
 
@@ -191,13 +191,14 @@ def run_task(task: Task) -> tuple:
     controller = make_controller(task.spec)
     metrics, steps, seconds = timed_batch(task.spec, controller=controller)
     meta = dict(task.spec.meta(), study=task.study, setting=task.setting, trial=task.trial,
-                runner='in-process', steps=steps, wall_seconds=round(seconds, 3))
+                runner='in-process', steps=steps)
 
     def write(tmp):
         if task.save_tables:
             os.makedirs(tmp)
             meta['tables'] = save_tables(controller, tmp)
         metrics.write(tmp, meta=meta)
+        write_timing(tmp, seconds, steps)
     write_whole(task.folder, write)
     return task, steps, seconds
 

@@ -30,6 +30,9 @@ PathLike = Union[str, Path]
 EPISODES_CSV, COLLISIONS_CSV, JUDGE_CSV, RUN_JSON = (
     'episodes.csv', 'collisions.csv', 'judge.csv', 'run.json')
 STRATEGIES_CSV, TRACK_CSV = 'strategies.csv', 'track.csv'
+#: How long the trial took on its machine: the one file of a run folder that is not a result
+#: (it differs between runs of the same spec; everything else is byte for byte the same).
+TIMING_JSON = 'timing.json'
 #: Strategy names by option number (aj_msgs/OptionChoice: UP..LEFT = 0..3, RECHARGE = 4).
 STRATEGIES = ('up', 'right', 'down', 'left', 'recharge')
 #: How a strategy ended (strategies.csv 'reason'): at its subgoal in a quiet interval, at its
@@ -110,6 +113,19 @@ def write_meta(out_dir: str, meta: dict) -> str:
     path = os.path.join(out_dir, RUN_JSON)
     with open(path, 'w') as f:
         json.dump(meta, f, indent=2, sort_keys=True, default=_jsonable)
+        f.write('\n')
+    return path
+
+
+def write_timing(out_dir: str, wall_seconds: float, steps: int) -> str:
+    """Write timing.json (TIMING_JSON): wall seconds and primitive steps per second of the
+    trial on the machine that ran it; return its path."""
+    path = os.path.join(out_dir, TIMING_JSON)
+    rate = steps / wall_seconds if wall_seconds > 0 else None
+    with open(path, 'w') as f:
+        json.dump({'wall_seconds': round(wall_seconds, 3),
+                   'steps_per_second': None if rate is None else round(rate, 1)},
+                  f, indent=2, sort_keys=True)
         f.write('\n')
     return path
 
