@@ -35,7 +35,6 @@ import inspect
 import re
 
 from rclpy.node import Node
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from aj_agent import convert
 from aj_agent.agent_config import evaluation_overrides
@@ -82,22 +81,10 @@ def field_comments(cls) -> dict:
     return docs
 
 
-def _descriptor(name, default, description) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=description, read_only=True)
-    limits = FIELD_RANGES.get(name)
-    if limits is not None and isinstance(default, float):
-        d.floating_point_range = [FloatingPointRange(from_value=float(limits[0]),
-                                                     to_value=float(limits[1]), step=0.0)]
-    elif limits is not None and isinstance(default, int) and not isinstance(default, bool):
-        d.integer_range = [IntegerRange(from_value=int(limits[0]), to_value=int(limits[1]),
-                                        step=1)]
-    return d
-
-
 def declare(node: Node, name: str, default, description: str):
-    """Declare one read-only parameter; ParameterError (one line) on a wrong type or range."""
-    return node_main.declare(node, name, default,
-                             parameter_descriptor=_descriptor(name, default, description))
+    """Declare one read-only parameter, in the range FIELD_RANGES gives its name (if any);
+    ParameterError (one line) on a wrong type or range."""
+    return node_main.declare(node, name, default, description, FIELD_RANGES.get(name))
 
 
 def declare_config(node: Node, cls, defaults=None):

@@ -35,8 +35,7 @@ from collections import deque, OrderedDict
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from std_srvs.srv import SetBool
 
 from aj_judge import convert
@@ -57,14 +56,6 @@ MAX_SEED = 2 ** 31 - 1
 
 #: A bad parameter value; main() prints it in one line (aj_sim.node_main) and exits with code 2.
 ConfigError = ParameterError
-
-
-def _float_range(low: float, high: float) -> list:
-    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
-
-
-def _int_range(low: int, high: int) -> list:
-    return [IntegerRange(from_value=low, to_value=high, step=1)]
 
 
 class JudgeNode(Node):
@@ -106,64 +97,62 @@ class JudgeNode(Node):
                 f'({self._level_judge.judge.state_count} states), freeze {self._freeze}')
 
     # -- parameters ---------------------------------------------------------------------------
-    def _declare(self, name, default, description, read_only=True, choices=None, **ranges):
-        """One parameter (ParameterError in one line on a wrong type, range or choice)."""
-        if choices is not None:
-            ranges['additional_constraints'] = 'one of ' + ', '.join(choices)
-        descriptor = ParameterDescriptor(description=description, read_only=read_only, **ranges)
-        return node_main.declare(self, name, default, limits=choices,
-                                 parameter_descriptor=descriptor)
+    def _declare(self, name, default, description, limits=None, read_only=True):
+        """One parameter (node_main.declare): ``limits`` (low, high) for a number, the
+        allowed strings for a str; ParameterError in one line on a wrong type, range or
+        choice."""
+        return node_main.declare(self, name, default, description, limits, read_only)
 
     def _configure(self) -> LevelJudge:
         level = self._declare('level', 'tactician', 'hierarchy level the judge sits at',
-                              choices=LEVELS)
+                              limits=LEVELS)
         row = self._declare('preset', DEFAULT_ROW,
                             'Table 3 row giving the defaults of j0, phi, rho, lower_bound',
-                            integer_range=_int_range(ROWS[0], ROWS[-1]))
+                            limits=(ROWS[0], ROWS[-1]))
         base = preset(row)
         values = {
             'j0': self._declare('j0', base.j0, 'initial overrule probability of an unseen state '
                                 '(Algorithm 1, line 6) [-]; default from preset',
-                                floating_point_range=_float_range(0.0, 1.0)),
+                                limits=(0.0, 1.0)),
             'phi': self._declare('phi', base.phi, 'forgiveness factor, 0 < phi < 1 (Eq. 4) [-]; '
                                  'default from preset',
-                                 floating_point_range=_float_range(0.0, 1.0)),
+                                 limits=(0.0, 1.0)),
             'rho': self._declare('rho', base.rho, 'punishment factor, rho > 1 (Eq. 4) [-]; '
                                  'default from preset',
-                                 floating_point_range=_float_range(1.0, 1000.0)),
+                                 limits=(1.0, 1000.0)),
             'lower_bound': self._declare('lower_bound', base.lower_bound,
                                          'lower bound of every overrule probability [-]',
-                                         floating_point_range=_float_range(0.0, 1.0)),
+                                         limits=(0.0, 1.0)),
             'upper_bound': self._declare('upper_bound', base.upper_bound,
                                          'upper bound of every overrule probability [-]',
-                                         floating_point_range=_float_range(0.0, 1.0)),
+                                         limits=(0.0, 1.0)),
             'unsafe_after_backup': self._declare(
                 'unsafe_after_backup', base.unsafe_after_backup,
                 'unsafe transition after the backup action was executed: punish (paper) or hold',
-                choices=UNSAFE_AFTER_BACKUP),
+                limits=UNSAFE_AFTER_BACKUP),
         }
         config = JudgeConfig(**values).validate()
         self._seed = self._declare('seed', 0, 'run seed; the generator is '
                                    'component_rng(seed, "judge/<level>")',
-                                   integer_range=_int_range(0, MAX_SEED))
+                                   limits=(0, MAX_SEED))
         defaults = LEVEL_DEFAULTS[level]
         unsafe = self._declare('unsafe', defaults['unsafe'],
                                'step event flag that makes a transition unsafe',
-                               choices=UNSAFE_EVENTS)
+                               limits=UNSAFE_EVENTS)
         unsafe_speed = self._declare('unsafe_speed', 0.0,
                                      'with unsafe collision: a bounce counts as unsafe only from '
                                      'this impact speed on; 0: every bounce [m/s]',
-                                     floating_point_range=_float_range(0.0, UNSAFE_SPEED_MAX))
+                                     limits=(0.0, UNSAFE_SPEED_MAX))
         backup = self._declare('backup', defaults['backup'], 'how the backup action is chosen',
-                               choices=BACKUPS)
+                               limits=BACKUPS)
         state = self._declare('state', 'full', 'what the judge keys its probabilities on: the '
                               'proposal state key (full) or, at the tactician, a coarser part',
-                              choices=STATES)
+                              limits=STATES)
         default_action = defaults['backup_action']
         backup_action = self._declare(
             'backup_action', -1 if default_action is None else default_action,
             'constant backup action or option (backup constant); -1: none / level default',
-            integer_range=_int_range(-1, 255))
+            limits=(-1, 255))
         enabled = self._declare('enabled', True, 'false: pass proposals through unjudged and '
                                 'freeze the probabilities; may be set at run time',
                                 read_only=False)
