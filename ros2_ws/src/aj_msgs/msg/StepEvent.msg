@@ -11,6 +11,8 @@ bool collision            # at least one bounce during the interval [-]
 uint32 collisions         # number of bounces during the interval [-]
 float32 impact_speed      # largest impact speed in the interval; NaN when no collision [m/s]
 float32[] impact_speeds   # speed at each bounce, in order [m/s]
+float32[] impact_normal_speeds  # normal speed (towards the wall) at each bounce, same order [m/s]
+uint8[] impact_walls      # side of the UAV the wall was on at each bounce (PrimitiveCommand UP..LEFT) [-]
 
 bool goal_reached         # the UAV entered the goal region (terminated) [-]
 bool battery_depleted     # the battery reached its lower bound during the interval [-]

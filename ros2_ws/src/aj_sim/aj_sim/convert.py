@@ -74,6 +74,8 @@ def step_event(step: StepInfo, ns: int = None) -> StepEvent:
     msg.collisions = step.collisions
     msg.impact_speed = step.impact_speed
     msg.impact_speeds = list(step.impact_speeds)
+    msg.impact_normal_speeds = list(step.impact_normal_speeds)
+    msg.impact_walls = list(step.impact_walls)
     msg.goal_reached = step.goal_reached
     msg.battery_depleted = step.battery_depleted
     msg.battery = step.battery
@@ -92,6 +94,8 @@ def step_info(msg: StepEvent) -> StepInfo:
         reward=float(msg.reward), collision=bool(msg.collision), collisions=int(msg.collisions),
         impact_speed=float(msg.impact_speed),
         impact_speeds=tuple(float(v) for v in msg.impact_speeds),
+        impact_normal_speeds=tuple(float(v) for v in msg.impact_normal_speeds),
+        impact_walls=tuple(int(w) for w in msg.impact_walls),
         goal_reached=bool(msg.goal_reached), battery_depleted=bool(msg.battery_depleted),
         battery=float(msg.battery), recharging=bool(msg.recharging), done=bool(msg.done),
         truncated=bool(msg.truncated), sim_time=stamp_ns(msg.header.stamp) / 1e9,

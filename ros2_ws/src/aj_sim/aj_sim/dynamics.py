@@ -15,7 +15,9 @@ through a wall, whatever its speed and step size; touching a face is allowed.
 At a contact the normal velocity component v_n (towards the wall) decides:
 - bounce (v_n > contact_speed): the normal component is reversed and scaled by `restitution`,
   the tangential component is kept; the impact speed recorded is |v| at contact (the full
-  speed, not only its normal part); the remaining time of the substep continues from the
+  speed, not only its normal part), beside it the normal speed v_n and the side of the UAV
+  the wall is on (UP..LEFT; on a corner, the axis with the larger v_n, x on a tie:
+  `impact_normals`, `impact_walls`); the remaining time of the substep continues from the
   contact point, possibly hitting another wall (at most MAX_CONTACTS contacts per substep);
 - resting contact (v_n <= contact_speed): the normal component is set to zero and, while the
   thrust pushes into the wall, the UAV slides along the face (no bounce, no impact). Without
@@ -43,7 +45,7 @@ import ctypes
 import math
 
 from . import native
-from .directions import DIRECTIONS, VECTORS
+from .directions import DIRECTIONS, DOWN, LEFT, RIGHT, UP, VECTORS
 
 #: Contacts handled within one substep before the UAV is stopped for the rest of it [-].
 MAX_CONTACTS = 32
@@ -68,7 +70,7 @@ class Dynamics:
         self._exact = config.integrator == 'exact'
         self.x = self.y = self.vx = self.vy = 0.0
         self._ax = self._ay = 0.0
-        self.impacts = []
+        self.clear_impacts()
         self.resting_contacts = 0
         self.stalls = 0
         self._cand = self._rects
@@ -99,8 +101,8 @@ class Dynamics:
 
     def _reserve_impacts(self, n):
         capacity = max(n, 1) * MAX_CONTACTS
-        if capacity > self._c_capacity:
-            self._c_impacts = (ctypes.c_double * capacity)()
+        if capacity > self._c_capacity:  # three doubles per impact: speed, normal, wall
+            self._c_impacts = (ctypes.c_double * (3 * capacity))()
             self._d.impacts = ctypes.cast(self._c_impacts, ctypes.POINTER(ctypes.c_double))
             self._d.max_impacts = self._c_capacity = capacity
 
@@ -109,12 +111,20 @@ class Dynamics:
         """Whether the C kernel integrates (substep integrator, kernel built)."""
         return self._lib is not None
 
+    def clear_impacts(self) -> None:
+        """Forget the impacts recorded so far: `impacts` (|v| at each bounce), `impact_normals`
+        (the normal speed v_n of each) and `impact_walls` (the side of the UAV the wall was on,
+        UP..LEFT), three lists of one length."""
+        self.impacts = []
+        self.impact_normals = []
+        self.impact_walls = []
+
     # State -------------------------------------------------------------------------------------
     def reset(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
         """Place the UAV (no thrust until `begin_interval`)."""
         self.x, self.y, self.vx, self.vy = float(x), float(y), float(vx), float(vy)
         self._ax = self._ay = 0.0
-        self.impacts = []
+        self.clear_impacts()
         self.begin_interval(None)
 
     def set_thrust(self, direction) -> None:
@@ -132,7 +142,7 @@ class Dynamics:
         """Start a command interval: set the thrust, clear the impact list, pick the walls the
         UAV can reach within one interval (broad phase)."""
         self.set_thrust(direction)
-        self.impacts = []
+        self.clear_impacts()
         if self._lib is not None:
             d = self._d
             d.x, d.y = self.x, self.y
@@ -211,7 +221,10 @@ class Dynamics:
         self.x, self.y, self.vx, self.vy = d.x, d.y, d.vx, d.vy
         self._box_here = bool(d.box_here)
         if d.nimpacts:
-            self.impacts.extend(self._c_impacts[:d.nimpacts])
+            buffer = self._c_impacts[:3 * d.nimpacts]
+            self.impacts.extend(buffer[0::3])
+            self.impact_normals.extend(buffer[1::3])
+            self.impact_walls.extend(int(w) for w in buffer[2::3])
         if d.resting:
             self.resting_contacts += d.resting
         if d.stalls:
@@ -367,6 +380,12 @@ class Dynamics:
         app_y = vy * sgn_y if axis_y else 0.0
         if app_x > self._contact_speed or app_y > self._contact_speed:
             self.impacts.append(math.sqrt(vx * vx + vy * vy))
+            if app_x >= app_y:
+                self.impact_normals.append(app_x)
+                self.impact_walls.append(RIGHT if sgn_x > 0.0 else LEFT)
+            else:
+                self.impact_normals.append(app_y)
+                self.impact_walls.append(UP if sgn_y > 0.0 else DOWN)
             e = self._restitution
             if axis_x:
                 vx = -e * vx if app_x > 0.0 else vx

@@ -14,7 +14,7 @@
 #include <math.h>
 
 #define AJ_MAX_CONTACTS 32 /* dynamics.MAX_CONTACTS */
-#define AJ_KERNEL_VERSION 2
+#define AJ_KERNEL_VERSION 3
 
 typedef struct {
     /* State, read and written by the caller around each call. */
@@ -30,7 +30,7 @@ typedef struct {
     int nimpacts, max_impacts, resting, stalls, reached;
     const double *rects; /* nrects x (x0, y0, x1, y1), inflated walls */
     double *cand;        /* ncand x 4, candidates of the interval, in rects order */
-    double *impacts;     /* max_impacts impact speeds */
+    double *impacts;     /* max_impacts x (speed, normal speed, wall UP..LEFT as a double) */
 } aj_dyn;
 
 int aj_kernel_version(void) { return AJ_KERNEL_VERSION; }
@@ -202,7 +202,15 @@ static int swept_substep(aj_dyn *d, double x, double y, double vx, double vy, do
             double e = d->restitution;
             if (d->nimpacts >= d->max_impacts)
                 return -1;
-            d->impacts[d->nimpacts++] = sqrt(cvx * cvx + cvy * cvy);
+            double *impact = d->impacts + 3 * d->nimpacts++;
+            impact[0] = sqrt(cvx * cvx + cvy * cvy);
+            if (app_x >= app_y) { /* the wall's side, as in Dynamics._contact */
+                impact[1] = app_x;
+                impact[2] = sgn_x > 0.0 ? 1.0 : 3.0; /* RIGHT : LEFT */
+            } else {
+                impact[1] = app_y;
+                impact[2] = sgn_y > 0.0 ? 0.0 : 2.0; /* UP : DOWN */
+            }
             if (axis_x && app_x > 0.0)
                 cvx = -e * cvx;
             if (axis_y && app_y > 0.0)

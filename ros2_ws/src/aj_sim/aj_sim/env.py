@@ -65,6 +65,8 @@ class StepInfo:
     sim_time: float = 0.0      # env clock at tick k, monotonic across episodes [s]
     velocity_x: float = 0.0    # velocity along x at tick k (float32-rounded) [m/s]
     velocity_y: float = 0.0    # velocity along y at tick k (float32-rounded) [m/s]
+    impact_normal_speeds: tuple = ()  # normal speed v_n at each bounce, as impact_speeds [m/s]
+    impact_walls: tuple = ()   # side of the UAV the wall was on at each bounce (UP..LEFT) [-]
 
 
 @dataclass
@@ -277,7 +279,7 @@ class UavEnv:
         self._battery.reset()
         self._command = NO_COMMAND
         self._goal_hit = self._depleted = self._low = False
-        self._dyn.impacts = []
+        self._dyn.clear_impacts()
         step = self._make_step(0.0, False)
         return self.sense(), self._info(step)
 
@@ -419,7 +421,9 @@ class UavEnv:
             battery=f32(battery.level),
             recharging=battery.enabled and battery.in_zone(dyn.x, dyn.y),
             done=self._done, truncated=bool(truncated), sim_time=self.sim_time_ns / 1e9,
-            velocity_x=f32(dyn.vx), velocity_y=f32(dyn.vy))
+            velocity_x=f32(dyn.vx), velocity_y=f32(dyn.vy),
+            impact_normal_speeds=tuple([f32(v) for v in dyn.impact_normals]),
+            impact_walls=tuple(dyn.impact_walls))
         self._last_step = step
         return step
 

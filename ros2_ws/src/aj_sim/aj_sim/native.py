@@ -28,7 +28,7 @@ import tempfile
 
 SOURCE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'dynamics_kernel.c')
 #: Must match AJ_KERNEL_VERSION in the C source (a stale library is never used).
-KERNEL_VERSION = 2
+KERNEL_VERSION = 3
 CFLAGS = ('-O2', '-ffp-contract=off', '-fno-fast-math', '-shared', '-fPIC')
 
 

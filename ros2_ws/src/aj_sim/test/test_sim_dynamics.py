@@ -77,10 +77,32 @@ def test_bounce_reverses_normal_keeps_tangential(integrator, rate, make_world):
     dyn.begin_interval(None)
     dyn.advance(dyn.config.substeps_per_interval, (0.0, 0.0, 0.0, 0.0))
     assert dyn.impacts == [pytest.approx(math.hypot(2.0, 0.5))]  # |v| at contact
+    assert dyn.impact_normals == [pytest.approx(2.0)]  # its part towards the wall
+    assert dyn.impact_walls == [RIGHT]
     assert (dyn.vx, dyn.vy) == (pytest.approx(-1.0), pytest.approx(0.5))
     # Contact at t = 0.5 s on the face x = 9.8, then 0.5 s back at 1.0 m/s.
     assert dyn.x == pytest.approx(9.8 - 0.5)
     assert dyn.y == pytest.approx(5.0 + 0.5)
+
+
+@pytest.mark.parametrize('use_native', [True, False])
+@pytest.mark.parametrize('velocity,wall,normal', [
+    ((2.0, 0.5), RIGHT, 2.0), ((-1.5, 0.4), LEFT, 1.5), ((0.3, 1.2), UP, 1.2),
+    ((-0.2, -0.9), DOWN, 0.9)])
+def test_each_impact_names_its_wall_and_normal_speed(velocity, wall, normal, use_native,
+                                                     make_world):
+    # A short wall on each side of the UAV, its inflated face 0.7 to 1 m away; no thrust.
+    world = make_world(walls=[(9.2, 4.0, 10.2, 5.0), (5.8, 4.0, 6.8, 5.0),
+                              (7.5, 5.7, 8.5, 6.7), (7.5, 2.6, 8.5, 3.6)],
+                       start=(8.0, 4.5))
+    dyn = Dynamics(world, SimConfig(restitution=0.5), use_native=use_native)
+    dyn.reset(8.0, 4.5, *velocity)
+    dyn.begin_interval(None)
+    dyn.advance(dyn.config.substeps_per_interval, (0.0, 0.0, 0.0, 0.0))
+    assert dyn.impact_walls[:1] == [wall]
+    assert dyn.impact_normals[0] == pytest.approx(normal)
+    assert dyn.impacts[0] == pytest.approx(math.hypot(*velocity))
+    assert len(dyn.impacts) == len(dyn.impact_normals) == len(dyn.impact_walls)
 
 
 @pytest.mark.parametrize('restitution', [0.0, 0.5, 1.0])
