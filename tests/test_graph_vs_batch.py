@@ -2,8 +2,8 @@
 
 The graph runs as real processes over DDS (loopback, a domain of this test's own); the
 in-process run uses the same agent, judge and env classes without DDS. episodes.csv,
-collisions.csv, judge.csv, strategies.csv and track.csv must be byte-identical, and so must
-`aj report` of the graph run's bag.
+collisions.csv (with the anatomy of every collision), judge.csv, strategies.csv, track.csv and
+judge_map.csv must be byte-identical, and so must `aj report` of the graph run's bag.
 """
 
 import filecmp
@@ -15,7 +15,8 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 #: The run-folder files a graph run, its in-process twin and its bag's report share.
-FILES = ('episodes.csv', 'collisions.csv', 'judge.csv', 'strategies.csv', 'track.csv')
+FILES = ('episodes.csv', 'collisions.csv', 'judge.csv', 'strategies.csv', 'track.csv',
+         'judge_map.csv')
 
 
 def aj(*args, timeout=600):

@@ -107,6 +107,9 @@ class HierarchicalAgent:
         #: Terminations / hand-backs of the last tick (for recorders and tests).
         self.last_termination = None
         self.last_handback = None
+        #: The tactician's proposal of the last tick (its `tactician/proposed`: tick, episode,
+        #: the strategy it serves as `option`), None when the tick decided nothing.
+        self.last_proposal = None
         self._closed = None  # episode whose done step was taken
 
     @property
@@ -123,6 +126,7 @@ class HierarchicalAgent:
         taken = take_step(self.tactician, obs, step)  # 1.
         self.last_termination = taken.status
         self.last_handback = None
+        self.last_proposal = None
         option = strategy = None
         if taken.status is not None:  # 2.
             handback = take_termination(self.strategist, taken.status)
@@ -139,8 +143,9 @@ class HierarchicalAgent:
         if taken.ending:
             self._closed = int(step.episode)
             return None, verdicts
-        command = _decide(self.judges.get('tactician'), self.tactician,  # 4.
-                          choose(self.tactician, obs, tick, episode, strategy), verdicts)
+        self.last_proposal = choose(self.tactician, obs, tick, episode, strategy)  # 4.
+        command = _decide(self.judges.get('tactician'), self.tactician, self.last_proposal,
+                          verdicts)
         return command, verdicts
 
     def end_episode(self, tick=None, episode=None, obs=None, step=None) -> None:
@@ -184,6 +189,8 @@ class _PrimitiveController:
         self.agent = agent
         self.judges = _check_judges({'tactician': judge}, ('tactician',))
         self.judge = self.judges.get('tactician')
+        #: The proposal of the last tick (as HierarchicalAgent.last_proposal; option NO_OPTION).
+        self.last_proposal = None
         self._closed = None
 
     def act(self, tick: int, episode: int, obs, step) -> Tuple[Optional[int], List[object]]:
@@ -192,11 +199,12 @@ class _PrimitiveController:
         if self.judge is not None:
             self.judge.on_step(step)
         verdicts: List[object] = []
+        self.last_proposal = None
         if take_step(self.agent, obs, step).ending:  # aj_agent.tick, the one level
             self._closed = int(step.episode)
             return None, verdicts
-        command = _decide(self.judge, self.agent, choose(self.agent, obs, tick, episode),
-                          verdicts)
+        self.last_proposal = choose(self.agent, obs, tick, episode)
+        command = _decide(self.judge, self.agent, self.last_proposal, verdicts)
         return command, verdicts
 
     def end_episode(self, tick=None, episode=None, obs=None, step=None) -> None:

@@ -78,6 +78,8 @@ def run_batch(spec: RunSpec, progress=None, controller=None) -> RunMetrics:
                 break
             command, verdicts = controller.act(step.tick, step.episode, obs, step)
             _strategy_end(metrics, controller)
+            if controller.last_proposal is not None:  # the graph's cmd: its strategy
+                metrics.on_command(controller.last_proposal)
             for verdict in verdicts:
                 metrics.on_verdict(verdict.level, verdict)
             obs, _, _, _, info = env.step(command)

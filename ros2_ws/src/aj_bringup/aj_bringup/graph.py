@@ -204,7 +204,7 @@ class Runner:
         # a killed judge) before this runner hears it. An outside reader of `step` may count
         # among the env's readers in the runner's place; the step history then brings what the
         # runner missed.
-        from aj_msgs.msg import JudgeVerdict
+        from aj_msgs.msg import JudgeVerdict, PrimitiveCommand
         from nav_msgs.msg import Odometry
         self._step = None
         self._first = []   # the subscriptions that must match before `step` is subscribed
@@ -213,6 +213,8 @@ class Runner:
                 JudgeVerdict, f'{level}/verdict',
                 lambda msg, lv=level: self.metrics.on_verdict(lv, msg), DECISION))
         self._first.append(self._subscribe(Odometry, 'odom', self._on_odom, DECISION))
+        self._first.append(self._subscribe(PrimitiveCommand, 'cmd', self.metrics.on_command,
+                                           DECISION))
         if spec.agent == 'hrl':
             from aj_msgs.msg import OptionChoice
             self._first.append(self._subscribe(OptionChoice, 'tactician/status',
@@ -287,19 +289,22 @@ class Runner:
     DRAIN = 10.0
 
     def done(self) -> bool:
-        """Every episode finished and (for a tactician judge) a verdict for every step; or DRAIN
-        s have passed since the last episode (warned)."""
+        """Every episode finished, (for a tactician judge) a verdict for every step and (in
+        lockstep) the command of every step; or DRAIN s have passed since the last episode
+        (warned)."""
         if len(self.metrics.finished()) < self.spec.episodes:
             return False
         if self._finished_at is None:
             self._finished_at = time.monotonic()
         complete = all(self.metrics.judged_every_step(level)
                        for level in self.spec.judged_levels if level == 'tactician')
+        if complete and self.spec.mode == 'lockstep':
+            complete = self.metrics.commanded_every_step()
         if complete:
             return True
         if time.monotonic() - self._finished_at < self.DRAIN:
             return False
-        self.out.write(f'warning: the runner has not heard every verdict, status or pose '
+        self.out.write(f'warning: the runner has not heard every verdict, command, status or pose '
                        f'{self.DRAIN:g} s after the last episode; writing what it has\n')
         return True
 

@@ -186,6 +186,7 @@ def shrl_via_gym(spec: RunSpec) -> RunMetrics:
                 agent.end_episode(step.tick, step.episode, core_obs, step)
                 break
             command, _ = agent.act(step.tick, step.episode, core_obs, step)
+            metrics.on_command(agent.last_proposal)  # its strategy, as cmd carries it
             obs, _, _, _, info = judged.step(command)
             verdict = info['verdict']
             tactician.on_verdict(verdict)

@@ -7,18 +7,24 @@ floats are rounded through float32 (the message field type) before they are summ
 a graph run and an in-process run of the same seed write byte-identical files.
 
 Files written (docs/ARCHITECTURE.md, "Run folders") through :mod:`run_folder`, which defines
-them: `episodes.csv`, `collisions.csv`, `judge.csv`, `strategies.csv`, `track.csv`, `run.json`;
-this module makes their rows. Positions come as poses keyed by their stamp (`on_pose`: the
-env's `odom`, or `UavEnv.position` in-process, given before the tick's step event), strategy
-ends as the tactician's terminations (`on_status`: `tactician/status`, or the hierarchy's
-`last_termination` in-process).
+them: `episodes.csv`, `collisions.csv`, `judge.csv`, `strategies.csv`, `track.csv`,
+`judge_map.csv`, `run.json`; this module makes their rows. Positions come as poses keyed by
+their stamp (`on_pose`: the env's `odom`, or `UavEnv.position` in-process, given before the
+tick's step event), strategy ends as the tactician's terminations (`on_status`:
+`tactician/status`, or the hierarchy's `last_termination` in-process), the strategy each
+command served as the primitive-level commands (`on_command`: `cmd`, or the controller's
+`last_proposal` in-process).
 """
 
 import dataclasses
+import math
 import os
+from array import array
 
-from aj_bringup.run_folder import (COLLISIONS_CSV, EPISODES_CSV, JUDGE_CSV, OUTCOMES, STRATEGIES,
-                                   STRATEGIES_CSV, TRACK_CSV, write_meta, write_table)
+from aj_bringup.run_folder import (COLLISIONS_CSV, EPISODES_CSV, JUDGE_CSV, JUDGE_MAP_CELL,
+                                   JUDGE_MAP_CSV, NO_STRATEGY, OUTCOMES, STRATEGIES,
+                                   STRATEGIES_CSV, TRACK_CSV, UNKNOWN, WALLS, write_meta,
+                                   write_table)
 from aj_sim.config import SimConfig
 from aj_sim.directions import LEVELS
 from aj_sim.env import f32 as _f32
@@ -30,6 +36,11 @@ POSE_WINDOW_NS = 100 * 10**9
 #: Impact speed from which a collision counts as fast (paper Table 1: v_safe) [m/s]: the
 #: env's default.
 V_SAFE = SimConfig.v_safe
+#: The episodes the judge map shows (counted from 1), when the run has them, and its last.
+JUDGE_MAP_EPISODES = (1, 10, 50, 150)
+#: _Decisions.option of a tick whose command has not been heard (aj_msgs NO_OPTION is 255).
+_UNHEARD = 254
+_NO_OPTION = 255
 
 
 def f32(value: float) -> float:
@@ -67,6 +78,46 @@ class _Ticks:
             return False
         seen[tick] = 1
         return True
+
+
+class _Decisions:
+    """What decided each interval of one episode, by the tick that decided it: the speed |v|
+    at that tick (its step event; NaN until heard), the strategy its command served (option;
+    _UNHEARD until heard) and whether a judge overruled a proposal of it."""
+
+    __slots__ = ('speed', 'option', 'overruled')
+
+    def __init__(self):
+        self.speed = array('d')
+        self.option = bytearray()
+        self.overruled = bytearray()
+
+    @staticmethod
+    def _grow(values, tick: int, fill) -> None:
+        if tick >= len(values):
+            values.extend(fill * (tick + 1 - len(values)))
+
+    def set_speed(self, tick: int, speed: float) -> None:
+        self._grow(self.speed, tick, array('d', [math.nan]))
+        self.speed[tick] = speed
+
+    def set_option(self, tick: int, option: int) -> None:
+        self._grow(self.option, tick, bytes([_UNHEARD]))
+        if self.option[tick] == _UNHEARD:  # the first command heard for the tick stands
+            self.option[tick] = min(max(option, 0), _NO_OPTION)
+
+    def set_overruled(self, tick: int) -> None:
+        self._grow(self.overruled, tick, b'\0')
+        self.overruled[tick] = 1
+
+    def of(self, tick: int) -> tuple:
+        """(strategy name, speed, overruled 0/1) of the interval decided at `tick`."""
+        speed = self.speed[tick] if 0 <= tick < len(self.speed) else math.nan
+        option = self.option[tick] if 0 <= tick < len(self.option) else _UNHEARD
+        strategy = (STRATEGIES[option] if option < len(STRATEGIES) else
+                    NO_STRATEGY if option == _NO_OPTION else UNKNOWN)
+        overruled = int(0 <= tick < len(self.overruled) and self.overruled[tick])
+        return strategy, speed, overruled
 
 
 def stamp_ns(event):
@@ -125,7 +176,13 @@ class RunMetrics:
     def __init__(self, v_safe: float = V_SAFE):
         self.v_safe = v_safe
         self.episodes: dict[int, EpisodeRow] = {}
-        self.collisions: list[tuple[int, int, float]] = []
+        #: (episode, tick, speed, normal speed, wall number or -1) of every bounce
+        self.collisions: list[tuple] = []
+        #: episode -> what decided each of its intervals (collisions.csv's anatomy columns)
+        self._decisions: dict[int, _Decisions] = {}
+        #: episode -> [(tick, level, probability, overruled)] of the episodes the judge map
+        #: may show
+        self._map_verdicts: dict[int, list] = {}
         self._judge: dict[tuple[int, str], _JudgeEpisode] = {}
         #: level -> state key -> first episode the key was judged in
         self._judge_first: dict[str, dict] = {}
@@ -155,6 +212,18 @@ class RunMetrics:
             row = self.episodes[episode] = EpisodeRow(episode)
         return row
 
+    def _decided(self, episode: int) -> _Decisions:
+        decisions = self._decisions.get(episode)
+        if decisions is None:
+            decisions = self._decisions[episode] = _Decisions()
+        return decisions
+
+    def on_command(self, command) -> None:
+        """The primitive command of a tick: any object with the PrimitiveCommand fields
+        (tick, episode, option) of `cmd`, or the actor's proposal (aj_judge Proposal); its
+        option names the strategy the interval it starts serves (NO_OPTION: none)."""
+        self._decided(int(command.episode)).set_option(int(command.tick), int(command.option))
+
     def on_step(self, step) -> None:
         """Count one step event (tick k reports the transition k-1 -> k)."""
         row = self._row(int(step.episode))
@@ -167,16 +236,23 @@ class RunMetrics:
         stamp = stamp_ns(step)
         if stamp is not None:
             self._place(row.episode, tick, stamp, bool(step.done))
+        vx, vy = getattr(step, 'velocity_x', math.nan), getattr(step, 'velocity_y', math.nan)
+        self._decided(row.episode).set_speed(tick, math.hypot(f32(vx), f32(vy)))
         if tick == 0:
             return
         row.steps += 1
         row.ret += f32(step.reward)
-        for speed in step.impact_speeds:
+        speeds = step.impact_speeds
+        normals = getattr(step, 'impact_normal_speeds', ())
+        walls = getattr(step, 'impact_walls', ())
+        if len(normals) != len(speeds) or len(walls) != len(speeds):  # not carried (old bag)
+            normals, walls = [math.nan] * len(speeds), [-1] * len(speeds)
+        for speed, normal, wall in zip(speeds, normals, walls):
             speed = f32(speed)
             row.collisions += 1
             if speed >= self.v_safe:
                 row.fast_collisions += 1
-            self.collisions.append((row.episode, tick, speed))
+            self.collisions.append((row.episode, tick, speed, f32(normal), int(wall)))
             self._bounce_ticks.add((row.episode, tick))
         if step.battery_depleted:
             row.battery_depletions += 1
@@ -224,7 +300,7 @@ class RunMetrics:
                     del self._pose_wanted[key]
 
     def _set_pose(self, episode: int, tick: int, pose: tuple) -> None:
-        if episode not in self._track_dropped:
+        if episode not in self._track_dropped:  # the track's and the judge map's episodes
             self._track.setdefault(episode, {})[tick] = pose
 
     def track_episodes(self) -> list[int]:
@@ -236,11 +312,22 @@ class RunMetrics:
         best = max(done, key=lambda row: (row.ret, -row.episode))
         return sorted({done[0].episode, best.episode, done[-1].episode})
 
+    def judge_map_episodes(self) -> list[int]:
+        """The episodes the judge map shows (indices from 0): those of JUDGE_MAP_EPISODES
+        that finished, and the last finished episode."""
+        done = self.finished()
+        if not done:
+            return []
+        chosen = {e - 1 for e in JUDGE_MAP_EPISODES}
+        return sorted({row.episode for row in done if row.episode in chosen} | {done[-1].episode})
+
     def _keep_tracks(self) -> None:
-        """Drop the positions of finished episodes the track can no longer show."""
-        keep = set(self.track_episodes())
+        """Drop the positions (and judge-map verdicts) of finished episodes that neither the
+        track nor the judge map can show any more."""
+        keep = set(self.track_episodes()) | set(self.judge_map_episodes())
         for episode in [e for e, row in self.episodes.items() if row.done and e not in keep]:
             self._track.pop(episode, None)
+            self._map_verdicts.pop(episode, None)
             self._track_dropped.add(episode)
 
     def track_rows(self) -> list[tuple]:
@@ -305,12 +392,27 @@ class RunMetrics:
         if verdict.overruled:
             stats.interjections += 1
             self._row(episode).interjections += 1
+            self._decided(episode).set_overruled(int(verdict.tick))
+        if episode not in self._track_dropped:
+            self._map_verdicts.setdefault(episode, []).append(
+                (int(verdict.tick), LEVELS.index(level), f32(verdict.probability),
+                 bool(verdict.overruled)))
 
     def judged_every_step(self, level: str) -> bool:
         """Whether every finished episode has a `level` verdict for each of its steps (true of
         a primitive-level judge, which judges every command; the graph runner waits for it)."""
         return all(self._judge.get((row.episode, level), _JudgeEpisode()).decisions >= row.steps
                    for row in self.finished())
+
+    def commanded_every_step(self) -> bool:
+        """Whether every finished episode has the command of each of its steps (ticks 0 to
+        steps - 1; the graph runner waits for them in lockstep)."""
+        for row in self.finished():
+            decided = self._decisions.get(row.episode)
+            options = decided.option[:row.steps] if decided is not None else b''
+            if len(options) < row.steps or _UNHEARD in options:
+                return False
+        return True
 
     def judge_rows(self) -> list:
         """(episode, level, decisions, interjections, mean probability, states) of every
@@ -326,28 +428,66 @@ class RunMetrics:
                          stats.probability_sum / stats.decisions, states))
         return rows
 
+    def collision_rows(self) -> list[tuple]:
+        """(episode, tick, speed, normal speed, wall, strategy, decision speed, overruled) of
+        every bounce of the finished episodes, by episode and tick (the bounces of one
+        interval in their order); the last four from the tick that decided the interval."""
+        done = {row.episode for row in self.finished()}
+        # the order of arrival is not the order of the run; the sort is stable
+        rows = []
+        for episode, tick, speed, normal, wall in sorted(self.collisions,
+                                                         key=lambda c: (c[0], c[1])):
+            if episode not in done:
+                continue
+            decided = self._decisions.get(episode)
+            at = decided.of(tick - 1) if decided is not None else (UNKNOWN, math.nan, 0)
+            rows.append((episode, tick, speed, normal,
+                         WALLS[wall] if 0 <= wall < len(WALLS) else UNKNOWN, *at))
+        return rows
+
+    def judge_map_rows(self) -> list[tuple]:
+        """(episode, level, cell x, cell y, decisions, interjections, mean probability) of
+        each episode of judge_map_episodes, judged level and visited cell (JUDGE_MAP_CELL
+        squares, lower left corner): the judge's decisions made at a position in the cell
+        (the pose of the decision's tick), by episode, level, x and y."""
+        rows = []
+        for episode in self.judge_map_episodes():
+            poses = self._track.get(episode, {})
+            cells = {}
+            for tick, level, probability, overruled in sorted(
+                    self._map_verdicts.get(episode, ()), key=lambda v: (v[1], v[0])):
+                pose = poses.get(tick)
+                if pose is None:
+                    continue
+                key = (level, math.floor(pose[0] / JUDGE_MAP_CELL) * JUDGE_MAP_CELL,
+                       math.floor(pose[1] / JUDGE_MAP_CELL) * JUDGE_MAP_CELL)
+                cell = cells.setdefault(key, [0, 0, 0.0])
+                cell[0] += 1
+                cell[1] += int(overruled)
+                cell[2] += probability
+            rows += [(episode, LEVELS[level], x, y, n, overrules, total / n)
+                     for (level, x, y), (n, overrules, total) in sorted(cells.items())]
+        return rows
+
     def finished(self) -> list[EpisodeRow]:
         """Episodes that ended (goal or step cap), in order."""
         return [row for _, row in sorted(self.episodes.items()) if row.done]
 
     # ---------------------------------------------------------------------------- writing --
     def write(self, out_dir: str, meta: dict | None = None) -> list[str]:
-        """Write episodes.csv, collisions.csv, judge.csv, strategies.csv, track.csv (and
-        run.json with `meta`) through :mod:`run_folder`; episodes count from 1 there."""
+        """Write episodes.csv, collisions.csv, judge.csv, strategies.csv, track.csv,
+        judge_map.csv (and run.json with `meta`) through :mod:`run_folder`; episodes count
+        from 1 there."""
         os.makedirs(out_dir, exist_ok=True)
-        done = {row.episode for row in self.finished()}
-        # collisions by (episode, tick): the order of arrival is not the order of the run; the
-        # sort is stable, so the bounces of one interval keep their order
-        collisions = sorted(self.collisions, key=lambda c: (c[0], c[1]))
         tables = {
             EPISODES_CSV: ((row.episode + 1, row.steps, row.ret, row.collisions,
                             row.fast_collisions, row.interjections, row.battery_depletions,
                             row.reached_goal) for row in self.finished()),
-            COLLISIONS_CSV: ((episode + 1, tick, speed) for episode, tick, speed in collisions
-                             if episode in done),
+            COLLISIONS_CSV: ((row[0] + 1, *row[1:]) for row in self.collision_rows()),
             JUDGE_CSV: ((row[0] + 1, *row[1:]) for row in self.judge_rows()),
             STRATEGIES_CSV: ((row[0] + 1, *row[1:]) for row in self.strategy_rows()),
             TRACK_CSV: ((row[0] + 1, *row[1:]) for row in self.track_rows()),
+            JUDGE_MAP_CSV: ((row[0] + 1, *row[1:]) for row in self.judge_map_rows()),
         }
         paths = [write_table(out_dir, file, rows) for file, rows in tables.items()]
         if meta is not None:

@@ -28,7 +28,8 @@ def bag_metrics(bag: str) -> RunMetrics:
     The bag holds them in the order they arrived at the recorder, which DDS does not promise
     to be the order they were sent in; they are counted in protocol order instead: by episode
     and tick, the verdicts and the tactician's status of tick k after step event k. Poses
-    (`odom`) pair with the step events by stamp; the `world` markers give the map.
+    (`odom`) pair with the step events by stamp; the commands (`cmd`) name the strategy of
+    each interval; the `world` markers give the map.
     """
     from aj_bringup.bag import read_bag
     events = []
@@ -40,6 +41,8 @@ def bag_metrics(bag: str) -> RunMetrics:
             events.append(((int(msg.episode), int(msg.tick), 1 + int(msg.level)), msg))
         elif msgtype == 'aj_msgs/msg/OptionChoice' and topic.endswith('tactician/status'):
             events.append(((int(msg.episode), int(msg.tick), 4), msg))
+        elif msgtype == 'aj_msgs/msg/PrimitiveCommand' and topic.endswith('/cmd'):
+            metrics.on_command(msg)  # keyed by episode and tick: any order
         elif msgtype == 'nav_msgs/msg/Odometry' and topic.endswith('/odom'):
             # poses in the order recorded (one writer: the order sent), paired by stamp
             stamp = msg.header.stamp

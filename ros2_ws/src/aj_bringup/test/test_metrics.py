@@ -34,8 +34,8 @@ def test_episode_rows_count_steps_rewards_collisions(tmp_path):
     m = RunMetrics()
     m.on_step(step(0, 0, reward=0.0))          # opens the episode, adds no step
     m.on_step(step(0, 1, reward=-10.0, speeds=(2.6, 0.7)))
-    m.on_verdict('tactician', verdict(0, True, 0.95, 'a'))
-    m.on_verdict('tactician', verdict(0, False, 0.5, 'b'))
+    m.on_verdict('tactician', verdict(0, True, 0.95, 'a', tick=0))
+    m.on_verdict('tactician', verdict(0, False, 0.5, 'b', tick=1))
     m.on_step(step(0, 2, reward=-10.0, depleted=True))
     m.on_step(step(0, 3, reward=0.0, goal=True, done=True))
     m.on_step(step(1, 0, reward=0.0))          # an unfinished episode is not written
@@ -44,7 +44,11 @@ def test_episode_rows_count_steps_rewards_collisions(tmp_path):
     rows = read(tmp_path / 'episodes.csv')
     assert tuple(rows[0]) == EPISODE_COLUMNS
     assert rows[1:] == [['1', '3', '-20.0', '2', '1', '1', '1', '1']]
-    assert read(tmp_path / 'collisions.csv')[1:] == [['1', '1', '2.6000'], ['1', '1', '0.7000']]
+    # these step events carry no velocity, walls or normal speeds, and no command was heard:
+    # those columns say so (NaN, '?'); the interval decided at tick 0 was overruled
+    assert read(tmp_path / 'collisions.csv')[1:] == [
+        ['1', '1', '2.6000', 'nan', '?', '?', 'nan', '1'],
+        ['1', '1', '0.7000', 'nan', '?', '?', 'nan', '1']]
     judge = read(tmp_path / 'judge.csv')
     assert judge[1] == ['1', 'tactician', '2', '1', '0.725000', '2']
     assert (tmp_path / 'run.json').read_text().strip().startswith('{')
