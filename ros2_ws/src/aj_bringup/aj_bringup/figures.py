@@ -1,11 +1,15 @@
 """The reports' figures: panels made from runs and settings, drawn by :mod:`plots`.
 
-* one run: :func:`run_panels` (figures (a)-(f) of summary.md) and :func:`write_track_figure`
-  (the track of the first, best and last episodes over the map, :func:`run_map`);
-  :func:`run_figures` writes them all;
+* one run: :func:`run_panels` (figures (a)-(f) of summary.md), :func:`write_track_figure`
+  (the track of the first, best and last episodes over the map, :func:`run_map`),
+  :func:`anatomy_panels` (the anatomy of its collisions, :mod:`anatomy`) and
+  :func:`write_judge_map_figure` (the judge's overrule probability over the map, per visited
+  cell, at the episodes judge_map.csv holds); :func:`run_figures` writes them all;
 * an experiment: :func:`setting_panels` (Figures 10-14 style: means over trials with 95 % CI
-  bands) and the comparisons of agents, Table 3 rows and battery settings;
-  :func:`experiment_figures` writes every figure the present settings allow.
+  bands), the comparisons of agents, Table 3 rows and battery settings, the anatomy of each
+  setting's collisions (:func:`settings_anatomy_panels`) and the judge's map of each judged
+  setting's trial with the fewest collisions; :func:`experiment_figures` writes every figure
+  the present settings allow.
 
 The drawing itself is :mod:`plots` (this module only says what to draw); the numbers come
 from :mod:`measures`.
@@ -19,10 +23,11 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from aj_bringup import paper
+from aj_bringup.anatomy import AXES, AXIS_LABELS, AXIS_SHORT, Anatomy, anatomy, judge_map
 from aj_bringup.measures import (CONVERGENCE_WINDOW, Results, SettingResult, convergence_episode,
                                  find_setting, moving_average, table3_results)
-from aj_bringup.plots import (MapLayout, Panel, Series, TrackPanel, save_figure,
-                              save_track_figure)
+from aj_bringup.plots import (CellPanel, MapLayout, Panel, Series, TrackPanel, save_cell_figure,
+                              save_figure, save_track_figure)
 from aj_bringup.run_folder import Run
 
 
@@ -156,15 +161,98 @@ def write_track_figure(run: Run, path: Path, title: str = '') -> Optional[Path]:
     return save_track_figure(path, layout, panels, title=title, v_safe=run.v_safe)
 
 
+#: Colours of the categories of a stacked bar, bottom up.
+_STACK_COLORS = ('tab:blue', 'tab:orange', 'tab:green', 'tab:red', 'tab:purple', 'tab:brown')
+
+
+def _stacked_panel(title: str, ylabel: str, xlabels: Sequence[str], stacks: Sequence[str],
+                   values: np.ndarray, xlabel: str) -> Panel:
+    """One bar per x label, stacked by ``stacks`` (values[x, stack])."""
+    values = np.nan_to_num(np.asarray(values, dtype=float))
+    x, bottom, series = np.arange(len(xlabels)), np.zeros(len(xlabels)), []
+    for i, name in enumerate(stacks):
+        series.append(Series(x, values[:, i], name, kind='bar', bottom=bottom.copy(),
+                             color=_STACK_COLORS[i % len(_STACK_COLORS)]))
+        bottom += values[:, i]
+    return Panel(title, ylabel, tuple(series), xlabel=xlabel, xticklabels=tuple(xlabels))
+
+
+def anatomy_panels(found: Anatomy) -> List[Panel]:
+    """The anatomy of one run's collisions: by strategy and wall hit, by the speed at the
+    deciding tick and hardness, by strategy and overrule, by wall hit and hardness (categories
+    without a collision left out)."""
+    panels = []
+    for tag, (rows, columns) in zip('abcd', (('strategy', 'wall'), ('speed', 'hardness'),
+                                             ('strategy', 'overruled'), ('wall', 'hardness'))):
+        table = found.crosstab(rows, columns)
+        keep = table.sum(axis=1) > 0
+        if not np.any(keep):
+            keep[:] = True
+        names = [n for n, k in zip(AXES[rows], keep) if k]
+        panels.append(_stacked_panel(
+            f'({tag}) By {AXIS_SHORT[rows]}, stacked by {AXIS_SHORT[columns]}',
+            'collisions', names, AXES[columns], table[keep], AXIS_LABELS[rows]))
+    return panels
+
+
+def settings_anatomy_panels(results: Results) -> List[Panel]:
+    """Per axis of the anatomy, each setting's collisions as shares of its categories."""
+    found = {r.label: anatomy(r.runs) for r in results.values()}
+    return [_stacked_panel(f'By {AXIS_LABELS[axis]}', "share of the trials' collisions",
+                           list(found), AXES[axis],
+                           np.array([a.shares(axis) for a in found.values()]), 'setting')
+            for axis in AXES]
+
+
+def _any_recorded(found: Anatomy) -> bool:
+    return found.collisions > 0 and found.recorded('strategy') > 0
+
+
+def write_judge_map_figure(run: Run, path: Path, title: str = '') -> Optional[Path]:
+    """The judge's map of a run: per judged level (rows) and episode of judge_map.csv
+    (columns), its mean overrule probability in each cell where it decided; None without
+    judge_map.csv rows."""
+    frames = judge_map(run)
+    if not frames:
+        return None
+    episodes = sorted({f.episode for f in frames})
+    by_key = {(f.level, f.episode): f for f in frames}
+    panels = []
+    for level in dict.fromkeys(f.level for f in frames):
+        for episode in episodes:
+            f = by_key.get((level, episode))
+            if f is None:
+                panels.append(CellPanel(f'{level} judge, episode {episode}', np.array([]),
+                                        np.array([]), np.array([])))
+                continue
+            panels.append(CellPanel(
+                f'{level} judge, episode {episode}: {int(f.decisions.sum())} decisions, '
+                f'{int(f.interjections.sum())} overrules', f.x, f.y, f.probability, f.cell))
+    layout = run_map(run) or MapLayout((float(max(run.judge_map['x'].max() + 1.0, 1.0)),
+                                        float(max(run.judge_map['y'].max() + 1.0, 1.0))))
+    from aj_judge.judge import JudgeConfig
+    return save_cell_figure(path, layout, panels, ncols=len(episodes), title=title,
+                            label='mean overrule probability of the decisions in the cell',
+                            vmin=JudgeConfig().lower_bound)
+
+
 def run_figures(run: Run, out: Path) -> List[Path]:
     """Write the figures of one run into ``out``: track.png (when track.csv has its episodes),
-    then one PNG per entry of :func:`run_panels`; return the paths."""
+    one PNG per entry of :func:`run_panels`, anatomy.png (when it has collisions with their
+    anatomy) and judge_map.png (when judge_map.csv has rows); return the paths."""
     title = f'{run.path.name} ({run.meta.get("preset", "run")})'
     track = write_track_figure(run, out / 'track.png', title=f'{title}: the track')
     figures = [track] if track else []
     figures += [save_figure(out / name, panels, title=title, ncols=len(panels))
                 for name, panels in run_panels(run).items()]
-    return figures
+    found = anatomy([run])
+    if _any_recorded(found):
+        figures.append(save_figure(out / 'anatomy.png', anatomy_panels(found), ncols=2,
+                                   title=f'{title}: the anatomy of {found.collisions} '
+                                         f'collisions'))
+    judged = write_judge_map_figure(run, out / 'judge_map.png', title=f"{title}: the judge's "
+                                    'overrule probability where it decided')
+    return figures + ([judged] if judged else [])
 
 
 # ----------------------------------------------------------------------------- experiments
@@ -239,6 +327,15 @@ def experiment_figures(results: Results, out: Path) -> List[Path]:
                                          f'collisions)')
         if track:
             paths.append(track)
+    for name, r in results.items():  # the judge's map of the same trial
+        judged = write_judge_map_figure(
+            r.best, out / f'fig_judge_map_{name.replace("/", "_")}.png',
+            title=f"{r.label}: the judge's map of {r.best.path.name} (fewest collisions)")
+        if judged:
+            paths.append(judged)
+    if any(_any_recorded(anatomy(r.runs)) for r in results.values()):
+        paths.append(save_figure(out / 'fig_anatomy.png', settings_anatomy_panels(results),
+                                 ncols=2, title='The anatomy of the collisions per setting'))
     agents = [r for n in ('random', 'flat', 'hrl', 'shrl') if (r := find_setting(results, n))]
     if len(agents) > 1:
         paths.append(save_figure(out / 'fig_compare.png', _compare_panels(agents), ncols=2,

@@ -1,7 +1,8 @@
 """The text of the reports: summary.md of one run, REPORT.md of an experiment.
 
-:func:`summary_markdown` puts a run's measures beside the paper's; :func:`report_markdown`
-puts every setting's means and 95 % CIs over trials beside the paper's Tables 2 and 3, with
+:func:`summary_markdown` puts a run's measures beside the paper's, with the anatomy of its
+collisions (:mod:`anatomy`); :func:`report_markdown` puts every setting's means and 95 % CIs
+over trials beside the paper's Tables 2 and 3, with the anatomy of each setting's collisions,
 the findings (:mod:`findings`), the definitions, the paper's inconsistencies, the consistency of
 the run folders and links to the figures. The experiment runner fills the "differences of
 setting" section between :data:`DIFFERENCES_BEGIN` and :data:`DIFFERENCES_END`.
@@ -18,6 +19,7 @@ from typing import Callable, List, Optional, Sequence
 import numpy as np
 
 from aj_bringup import paper
+from aj_bringup.anatomy import AXES, HARD_NORMAL_SPEED, Anatomy, anatomy
 from aj_bringup.findings import VERDICTS, Finding, findings
 from aj_bringup.measures import (CONVERGENCE_TAIL, CONVERGENCE_TOLERANCE, CONVERGENCE_WINDOW,
                                  MEASURE, MEASURES, PER_ACTION, STRATEGY_MEASURES, Results,
@@ -91,6 +93,48 @@ def _strategy_section(run: Run) -> str:
         f'Strategies per episode: {total / run.n_episodes:.1f}. {STRATEGY_NOTE}')
 
 
+ANATOMY_NOTE = (
+    'Each collision by the strategy running in its interval (none: an actor without '
+    "strategies), the wall it hit in the strategy's frame (ahead: the wall in the strategy's "
+    'direction; behind: the opposite one; side: either other; no frame: a strategy without a '
+    'direction), the speed |v| at the tick that decided the interval, soft or hard (normal '
+    f'impact speed below or from {HARD_NORMAL_SPEED:g} m/s) and whether a judge overruled a '
+    'proposal of that tick.')
+
+
+def _unrecorded_note(found: Anatomy) -> str:
+    missing = max(found.collisions - found.recorded(axis) for axis in AXES)
+    return (f' {missing} of the {found.collisions} collisions lack a value on some axis '
+            '(a source that did not carry it); they are left out there.') if missing else ''
+
+
+def _run_anatomy_section(run: Run) -> str:
+    """summary.md's anatomy: per strategy (and all), the collisions on every axis."""
+    found = anatomy([run])
+    if not found.collisions:
+        return ''
+    if not found.recorded('strategy'):
+        return _section('Anatomy of the collisions', 'Not recorded: this run folder\'s '
+                        'collisions.csv was written before its anatomy columns.')
+    wall, hardness, speed = AXES['wall'], AXES['hardness'], AXES['speed']
+    header = ['Strategy', 'Collisions', *wall, *hardness, 'overruled',
+              *[f'v {b} m/s' for b in speed]]
+
+    def row(name: str, where) -> List[str]:
+        count = int(np.sum(where)) if where is not None else found.collisions
+        cells = [found.counts(axis, where) for axis in ('wall', 'hardness', 'overruled',
+                                                         'speed')]
+        return [name, str(count), *map(str, cells[0]), *map(str, cells[1]), str(cells[2][1]),
+                *map(str, cells[3])]
+
+    codes = found.codes['strategy']
+    rows = [row(name, codes == i) for i, name in enumerate(AXES['strategy'])
+            if np.any(codes == i)]
+    rows.append(row('all', None))
+    return _section('Anatomy of the collisions', _markdown_table(header, rows),
+                    ANATOMY_NOTE + _unrecorded_note(found))
+
+
 def _meta_line(run: Run) -> str:
     keys = ('preset', 'seed', 'episodes', 'mode', 'world')
     parts = [f'{k}: {run.meta[k]}' for k in keys if k in run.meta]
@@ -120,6 +164,7 @@ def summary_markdown(run: Run, figures: Sequence[str] = ()) -> str:
         _section('Measures (paper Table 2)', _markdown_table(header, rows),
                  IMPLIED_NOTE if published else ''),
         _strategy_section(run),
+        _run_anatomy_section(run),
         _section('Definitions', DEFINITIONS),
         _section('Consistency of the run folder',
                  '\n'.join(f'- {p}' for p in problems) or 'All files agree.'),
@@ -217,6 +262,32 @@ def _strategies_section(results: Results) -> str:
                                     with_paper=False))
 
 
+def _anatomy_section(results: Results) -> str:
+    """REPORT.md's anatomy: per setting, the shares of its trials' collisions on each axis."""
+    found = {r.label: (len(r.runs), anatomy(r.runs)) for r in results.values()}
+    found = {k: v for k, v in found.items() if v[1].collisions and v[1].recorded('strategy')}
+    if not found:
+        return ''
+
+    def shares(a: Anatomy, axis: str) -> List[str]:
+        return [_fmt(v, 3) for v in a.shares(axis)]
+
+    first = [[label, str(n), _fmt(a.collisions / n, 1), *shares(a, 'wall'),
+              *shares(a, 'hardness'), shares(a, 'overruled')[1]]
+             for label, (n, a) in found.items()]
+    second = [[label, *shares(a, 'speed'), *shares(a, 'strategy')]
+              for label, (_, a) in found.items()]
+    return _section(
+        'Anatomy of the collisions (no paper numbers)',
+        ANATOMY_NOTE + ' Shares of all the collisions of a setting\'s trials.',
+        _markdown_table(['Setting', 'Trials', 'Collisions/trial', *AXES['wall'],
+                         *AXES['hardness'], 'overruled'], first),
+        _markdown_table(['Setting', *[f'v {b} m/s' for b in AXES['speed']],
+                         *AXES['strategy']], second),
+        ' '.join(f'{label}:{_unrecorded_note(a)}' for label, (_, a) in found.items()
+                 if _unrecorded_note(a)))
+
+
 def _battery_section(results: Results) -> str:
     present = [r for n in ('battery-off', 'battery-on') if (r := find_setting(results, n))]
     if not present:
@@ -271,6 +342,7 @@ def report_markdown(results: Results, study: str, exp_dir: Path, figures: Sequen
         _table3_section(results),
         _battery_section(results),
         _strategies_section(results),
+        _anatomy_section(results),
         _section('All measures per setting (mean ± 95 % CI over trials)',
                  _settings_table(list(results.values()), [m.key for m in MEASURES],
                                  with_paper=False)),

@@ -1,9 +1,11 @@
 """Figures in the style of the paper's Figures 10-15, from a few shared helpers.
 
-A figure is a list of :class:`Panel` s, a panel a list of :class:`Series`; :func:`save_figure`
-draws them with matplotlib's object API (``matplotlib.figure.Figure`` + the Agg canvas, no
-pyplot state, no display needed) and writes one PNG. Every figure of the reports goes through
-:func:`save_figure`; nothing here knows about run folders.
+A figure is a list of :class:`Panel` s, a panel a list of :class:`Series` (lines, dots, points,
+stacked bars); :func:`save_figure` draws them with matplotlib's object API
+(``matplotlib.figure.Figure`` + the Agg canvas, no pyplot state, no display needed) and writes
+one PNG. Maps have their own two: :func:`save_track_figure` (paths and collisions) and
+:func:`save_cell_figure` (coloured cells: the judge's map). Nothing here knows about run
+folders.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-KINDS = ('line', 'scatter', 'points')
+KINDS = ('line', 'scatter', 'points', 'bar')
 PANEL_SIZE = (6.4, 3.0)  # inches per panel
 DPI = 110
 #: A CI band may reach this many times the curves' span beyond them before it is clipped.
@@ -36,7 +38,8 @@ class Series:
     label: str = ''
     #: CI half-width per point: a band around a 'line', error bars on 'points'.
     half: Optional[np.ndarray] = None
-    #: 'line', 'scatter' (one dot per value) or 'points' (markers, optional error bars).
+    #: 'line', 'scatter' (one dot per value), 'points' (markers, optional error bars) or
+    #: 'bar' (one bar per x, from ``bottom``: stacked bars).
     kind: str = 'line'
     #: Matplotlib colour; None takes the next of the cycle.
     color: Optional[str] = None
@@ -46,6 +49,8 @@ class Series:
     width: float = 1.2
     #: Opacity of the line or markers.
     alpha: float = 1.0
+    #: Where each bar of a 'bar' series starts (the bars below it when stacked); None: 0.
+    bottom: Optional[np.ndarray] = None
 
 
 @dataclass(frozen=True)
@@ -93,6 +98,9 @@ def _draw_series(ax, s: Series, floor: Optional[float] = None) -> None:
             half = np.asarray(s.half, dtype=float)
             low, high = _band(y, half, floor)
             ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
+    elif s.kind == 'bar':
+        ax.bar(x, y, width=0.8, bottom=None if s.bottom is None else np.asarray(s.bottom, float),
+               color=s.color, alpha=s.alpha, label=label)
     elif s.kind == 'scatter':
         ax.scatter(x, y, s=7, color=s.color, marker=s.marker, alpha=s.alpha, lw=0, label=label)
     else:
@@ -268,6 +276,66 @@ def save_track_figure(path: Union[str, Path], layout: MapLayout, panels: Sequenc
     bar = fig.colorbar(dots, ax=list(axes), shrink=0.85, pad=0.01)
     bar.set_label('impact speed [m/s]')
     bar.ax.axhline(v_safe, color='k', lw=1.0)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format='png')
+    return path
+
+
+# ----------------------------------------------------------------------------- cells on the map
+
+
+@dataclass(frozen=True)
+class CellPanel:
+    """Square cells on the map, each coloured by a value in (0, 1] (the judge's map)."""
+
+    title: str
+    #: Lower left corners of the cells [m].
+    x: np.ndarray
+    y: np.ndarray
+    value: np.ndarray
+    #: Side length of the cells [m].
+    cell: float = 1.0
+
+
+def save_cell_figure(path: Union[str, Path], layout: MapLayout, panels: Sequence[CellPanel],
+                     ncols: int, title: str = '', label: str = '', vmin: float = 1e-3) -> Path:
+    """Draw each panel's cells over the map in a grid of ``ncols`` columns, coloured on a log
+    scale from ``vmin`` to 1 (one colour bar, ``label``), and write one PNG to ``path``."""
+    from matplotlib.colors import LogNorm
+    from matplotlib.patches import Rectangle
+    if not panels:
+        raise ValueError(f'plots: {path}: a cell figure needs at least one panel')
+    path = Path(path)
+    ncols = max(1, min(ncols, len(panels)))
+    nrows = -(-len(panels) // ncols)
+    side = 4.2
+    fig = Figure(figsize=(side * ncols + 1.0, side * nrows + (0.5 if title else 0.2)), dpi=DPI,
+                 layout='constrained')
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    norm = LogNorm(vmin=vmin, vmax=1.0)
+    from matplotlib import colormaps
+    cmap = colormaps['viridis']
+    mappable = None
+    for ax, panel in zip(axes, panels):
+        for x0, y0, value in zip(panel.x, panel.y, panel.value):
+            ax.add_patch(Rectangle((x0, y0), panel.cell, panel.cell, lw=0,
+                                   color=cmap(norm(max(float(value), vmin)))))
+        _draw_map(ax, layout)
+        mappable = ax.scatter([], [], c=[], cmap=cmap, norm=norm)
+        ax.set_aspect('equal')
+        ax.set_title(panel.title, fontsize=9)
+        ax.set_xlabel('x [m]')
+        ax.set_ylabel('y [m]')
+        if not len(panel.x):
+            ax.text(0.5, 0.5, 'no decisions', transform=ax.transAxes, ha='center',
+                    va='center', color='0.4')
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
+    bar = fig.colorbar(mappable, ax=list(axes[:len(panels)]), shrink=0.85, pad=0.01)
+    bar.set_label(label)
     if title:
         fig.suptitle(title, fontsize=11)
     path.parent.mkdir(parents=True, exist_ok=True)
