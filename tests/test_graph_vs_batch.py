@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -62,3 +63,28 @@ def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
     from aj_bringup.run_folder import load_run
     assert run_map(load_run(tmp_path / 'from_bag')) == run_map(load_run(tmp_path / 'graph'))
     assert (tmp_path / 'from_bag' / 'track.png').stat().st_size > 20000
+    # the bag's report draws the same anatomy and judge's map as the in-process run: the same
+    # classification of every collision, the same cells and probabilities, every value known
+    from aj_bringup.anatomy import AXES, anatomy, judge_map
+    from_bag, in_process = (load_run(tmp_path / 'from_bag'),
+                            load_run(tmp_path / 'batch' / 'trial_1'))
+    ours, theirs = anatomy([from_bag]), anatomy([in_process])
+    assert ours.collisions == theirs.collisions > 0
+    for axis in AXES:
+        assert np.array_equal(ours.codes[axis], theirs.codes[axis]), axis
+        assert ours.recorded(axis) == ours.collisions, axis
+    if preset == 'flat':
+        assert set(from_bag.collisions['strategy']) == {'none'}
+    else:
+        assert set(from_bag.collisions['strategy']) <= {'up', 'right', 'down', 'left',
+                                                         'recharge'}
+    assert np.any(from_bag.collisions['overruled'] == 1) == bool(levels)
+    section = '## Anatomy of the collisions'
+    assert section in (tmp_path / 'from_bag' / 'summary.md').read_text()
+    assert (tmp_path / 'from_bag' / 'summary.md').read_text().split(section)[1].split('## ')[0] \
+        == (tmp_path / 'graph' / 'summary.md').read_text().split(section)[1].split('## ')[0]
+    maps = [[(f.level, f.episode, f.x.tolist(), f.y.tolist(), f.probability.tolist())
+             for f in judge_map(run)] for run in (from_bag, in_process)]
+    assert maps[0] == maps[1] and bool(maps[0]) == bool(levels)
+    assert (tmp_path / 'from_bag' / 'anatomy.png').is_file()
+    assert (tmp_path / 'from_bag' / 'judge_map.png').is_file() == bool(levels)

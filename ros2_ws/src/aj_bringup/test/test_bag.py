@@ -45,7 +45,9 @@ class Factory:
             header=self.header(k * 10 ** 8), tick=k, episode=k // 10, command=k % 4,
             reward=-1.0 - k % 3, collision=k % 3 > 0, collisions=k % 3,
             impact_speed=0.5 if k % 3 else math.nan,
-            impact_speeds=np.array([0.5] * (k % 3), dtype=np.float32), goal_reached=False,
+            impact_speeds=np.array([0.5] * (k % 3), dtype=np.float32),
+            impact_normal_speeds=np.array([0.25] * (k % 3), dtype=np.float32),
+            impact_walls=np.array([k % 4] * (k % 3), dtype=np.uint8), goal_reached=False,
             battery_depleted=False, battery=100.0 - k, recharging=False,
             velocity_x=0.25 * (k % 5), velocity_y=-0.5, done=k % 10 == 9, truncated=False)
         return self.lib.typestore.serialize_cdr(msg, STEP)
