@@ -180,6 +180,11 @@ def save_figure(path: Union[str, Path], panels: Sequence[Panel], title: str = ''
         draw_panel(ax, panel)
     for ax in axes[len(panels):]:
         ax.set_visible(False)
+    return _save(fig, path, title)
+
+
+def _save(fig, path: Path, title: str) -> Path:
+    """Title the figure (if any) and write it as PNG to path, making its folder."""
     if title:
         fig.suptitle(title, fontsize=11)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -276,11 +281,7 @@ def save_track_figure(path: Union[str, Path], layout: MapLayout, panels: Sequenc
     bar = fig.colorbar(dots, ax=list(axes), shrink=0.85, pad=0.01)
     bar.set_label('impact speed [m/s]')
     bar.ax.axhline(v_safe, color='k', lw=1.0)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format='png')
-    return path
+    return _save(fig, path, title)
 
 
 # ----------------------------------------------------------------------------- cells on the map
@@ -336,8 +337,4 @@ def save_cell_figure(path: Union[str, Path], layout: MapLayout, panels: Sequence
         ax.set_visible(False)
     bar = fig.colorbar(mappable, ax=list(axes[:len(panels)]), shrink=0.85, pad=0.01)
     bar.set_label(label)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format='png')
-    return path
+    return _save(fig, path, title)

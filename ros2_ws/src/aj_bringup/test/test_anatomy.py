@@ -201,12 +201,17 @@ def test_a_flat_actor_has_no_strategy(tmp_path):
     assert found.counts('wall').tolist() == [0, 0, 0, 4]
 
 
-def test_an_old_run_folder_loads_and_says_the_anatomy_was_not_recorded(tmp_path):
-    folder = tmp_path / 'old'
+def one_episode_folder(folder, collisions, fast):
+    """A run folder of one 3-step episode with that many (fast) collisions: episodes.csv only."""
     folder.mkdir()
     (folder / 'episodes.csv').write_text(
         'episode,steps,return,collisions,fast_collisions,interjections,battery_depletions,'
-        'reached_goal\n1,3,-21.0,2,1,0,0,1\n')
+        f'reached_goal\n1,3,-21.0,{collisions},{fast},0,0,1\n')
+    return folder
+
+
+def test_an_old_run_folder_loads_and_says_the_anatomy_was_not_recorded(tmp_path):
+    folder = one_episode_folder(tmp_path / 'old', collisions=2, fast=1)
     (folder / 'collisions.csv').write_text('episode,tick,speed\n1,1,0.5000\n1,2,2.6000\n')
     (folder / 'run.json').write_text(json.dumps({'preset': 'hrl'}))
     run = load_run(folder)
@@ -231,11 +236,7 @@ def test_an_old_run_folder_loads_and_says_the_anatomy_was_not_recorded(tmp_path)
     ('episode,tick,speed,normal_speed,wall', '1,1,0.5,0.4', 'expected 5 values'),
 ])
 def test_a_bad_anatomy_value_names_file_and_line(tmp_path, header, line, problem):
-    folder = tmp_path / 'bad'
-    folder.mkdir()
-    (folder / 'episodes.csv').write_text(
-        'episode,steps,return,collisions,fast_collisions,interjections,battery_depletions,'
-        'reached_goal\n1,3,-21.0,1,0,0,0,1\n')
+    folder = one_episode_folder(tmp_path / 'bad', collisions=1, fast=0)
     (folder / 'collisions.csv').write_text(f'{header}\n{line}\n')
     with pytest.raises(RunFormatError, match=r'collisions\.csv: line 2: ') as error:
         load_run(folder)
@@ -243,11 +244,7 @@ def test_a_bad_anatomy_value_names_file_and_line(tmp_path, header, line, problem
 
 
 def test_a_header_out_of_order_is_refused(tmp_path):
-    folder = tmp_path / 'bad'
-    folder.mkdir()
-    (folder / 'episodes.csv').write_text(
-        'episode,steps,return,collisions,fast_collisions,interjections,battery_depletions,'
-        'reached_goal\n1,3,-21.0,1,0,0,0,1\n')
+    folder = one_episode_folder(tmp_path / 'bad', collisions=1, fast=0)
     (folder / 'collisions.csv').write_text('episode,tick,speed,wall\n1,1,0.5,up\n')
     with pytest.raises(RunFormatError, match=r'collisions\.csv: line 1: header must be'):
         load_run(folder)
