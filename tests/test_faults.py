@@ -325,13 +325,13 @@ def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros
 def test_the_runner_subscribes_step_only_once_it_hears_every_publisher_it_counts(ros_domain,
                                                                                   monkeypatch):
     """The env starts when the runner's step subscription matched: the runner makes it only
-    once its verdict, odom and status subscriptions have a publisher each, so a judge killed
+    once its verdict, odom, cmd and status subscriptions have a publisher each, so a judge killed
     early cannot have said anything the runner missed (or after MATCH_TIMEOUT s, warned)."""
     import io
     from aj_bringup.graph import Runner
     from aj_bringup.presets import RunSpec
     from aj_bringup.procs import NodeGroup
-    from aj_msgs.msg import JudgeVerdict, OptionChoice
+    from aj_msgs.msg import JudgeVerdict, OptionChoice, PrimitiveCommand
     from nav_msgs.msg import Odometry
     from aj_sim import node_qos as qos
     out = io.StringIO()
@@ -339,7 +339,8 @@ def test_the_runner_subscribes_step_only_once_it_hears_every_publisher_it_counts
     node, executor, close = probe_node('stand_in_publishers')
     try:
         assert runner.spec.judged_levels == ('tactician',)
-        for kind, topic in ((JudgeVerdict, 'tactician/verdict'), (Odometry, 'odom')):
+        for kind, topic in ((JudgeVerdict, 'tactician/verdict'), (Odometry, 'odom'),
+                            (PrimitiveCommand, 'cmd')):
             qos.publisher(node, kind, topic, qos.DECISION)
         runner.spin(0.2)
         runner.spin(0.2)

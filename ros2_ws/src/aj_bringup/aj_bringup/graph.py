@@ -198,7 +198,7 @@ class Runner:
         # Every subscription transient local as our publishers offer it (R, TL, 1000; like the
         # recorder and a latching viewer), so each message is counted once however late its
         # subscription matched. The verdicts, the track (odom, paired with the step events by
-        # stamp) and the strategy ends first; `step` only once each of those has matched its
+        # stamp), the commands (the strategy of each interval) and the strategy ends first; `step` only once each of those has matched its
         # publisher (or after MATCH_TIMEOUT s, warned): the env starts when its step publisher
         # has matched this runner among its readers, so no publisher can say anything (and die,
         # a killed judge) before this runner hears it. An outside reader of `step` may count
@@ -308,8 +308,8 @@ class Runner:
                        f'{self.DRAIN:g} s after the last episode; writing what it has\n')
         return True
 
-    #: Longest the runner waits for its verdict, odom and status subscriptions to match before
-    #: it subscribes `step` anyway (and the env may start) [wall s].
+    #: Longest the runner waits for its verdict, odom, cmd and status subscriptions to match
+    #: before it subscribes `step` anyway (and the env may start) [wall s].
     MATCH_TIMEOUT = 30.0
 
     def _subscribe_step(self) -> None:
