@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from aj_agent.discretise import UNIT
 from aj_sim.directions import DIRECTIONS, RECHARGE
 
-# aj_msgs/OptionChoice constants (mirrored; the cores do not import message types).
+# aj_msgs/OptionChoice constants (mirrored; the cores do not import message types); the levels
+# are numbered so in every aj_msgs message (JudgeVerdict too).
 LEVEL_ROOT, LEVEL_STRATEGIST, LEVEL_TACTICIAN = 0, 1, 2
 EXPLORE, RECHARGE_OPTION = 0, 1
 ROOT_OPTIONS = (EXPLORE, RECHARGE_OPTION)

@@ -130,14 +130,21 @@ def stamp_ns(event):
     return None if sim_time is None else round(sim_time * 1e9)
 
 
+#: Level names by the aj_msgs level constants (OptionChoice / JudgeVerdict: ROOT 0,
+#: STRATEGIST 1, TACTICIAN 2), mirrored as the cores do not import message types.
+LEVEL_BY_CODE = ('root', 'strategist', 'tactician')
+
+
 def level_name(level) -> str:
-    """Accept a level as a name or as the JudgeVerdict constant (TACTICIAN=0, STRATEGIST=1,
-    ROOT=2)."""
+    """Accept a level as a name or as the aj_msgs level constant (LEVEL_BY_CODE)."""
     if isinstance(level, str):
         if level not in LEVELS:
             raise ValueError(f'unknown judge level {level!r}; expected one of {LEVELS}')
         return level
-    return LEVELS[int(level)]
+    if not 0 <= int(level) < len(LEVEL_BY_CODE):
+        raise ValueError(f'unknown judge level {level!r}; expected 0 (root), 1 (strategist) '
+                         f'or 2 (tactician)')
+    return LEVEL_BY_CODE[int(level)]
 
 
 @dataclasses.dataclass

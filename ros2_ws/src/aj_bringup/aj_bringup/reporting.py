@@ -8,8 +8,9 @@ import json
 import os
 import sys
 
-from aj_bringup.metrics import RunMetrics
+from aj_bringup.metrics import RunMetrics, level_name
 from aj_bringup.run_folder import is_run_folder
+from aj_sim.directions import LEVELS
 
 
 def is_bag(path: str) -> bool:
@@ -37,8 +38,12 @@ def bag_metrics(bag: str) -> RunMetrics:
     for topic, msgtype, _, msg in read_bag(bag):
         if msgtype == 'aj_msgs/msg/StepEvent' and topic.endswith('/step'):
             events.append(((int(msg.episode), int(msg.tick), 0), msg))
-        elif msgtype == 'aj_msgs/msg/JudgeVerdict':
-            events.append(((int(msg.episode), int(msg.tick), 1 + int(msg.level)), msg))
+        elif msgtype == 'aj_msgs/msg/JudgeVerdict' and topic.endswith('/verdict'):
+            # the level from the topic (`<level>/verdict`), so that bags recorded before the
+            # levels were numbered top down read alike; else from the message
+            level = topic.rsplit('/', 2)[-2]
+            level = level if level in LEVELS else level_name(msg.level)
+            events.append(((int(msg.episode), int(msg.tick), 1 + LEVELS.index(level)), msg))
         elif msgtype == 'aj_msgs/msg/OptionChoice' and topic.endswith('tactician/status'):
             events.append(((int(msg.episode), int(msg.tick), 4), msg))
         elif msgtype == 'aj_msgs/msg/PrimitiveCommand' and topic.endswith('/cmd'):
@@ -57,7 +62,7 @@ def bag_metrics(bag: str) -> RunMetrics:
         elif kind == 4:
             metrics.on_status(msg)
         else:
-            metrics.on_verdict(kind - 1, msg)
+            metrics.on_verdict(LEVELS[kind - 1], msg)
     return metrics
 
 

@@ -65,11 +65,18 @@ def test_fast_threshold_is_inclusive_and_float32_rounded():
 
 
 def test_verdict_level_by_constant_and_unknown_level():
+    from aj_bringup.metrics import level_name
+    from aj_msgs.msg import JudgeVerdict, OptionChoice
     m = RunMetrics()
-    m.on_verdict(2, verdict(0, True, 1.0))
+    m.on_verdict(JudgeVerdict.TACTICIAN, verdict(0, True, 1.0))
     assert m.episodes[0].interjections == 1
-    with pytest.raises(ValueError, match='unknown judge level'):
-        m.on_verdict('pilot', verdict(0, True, 1.0))
+    assert [level_name(getattr(JudgeVerdict, n)) for n in ('ROOT', 'STRATEGIST', 'TACTICIAN')] \
+        == ['root', 'strategist', 'tactician']
+    for name in ('ROOT', 'STRATEGIST', 'TACTICIAN'):  # one numbering for every message
+        assert getattr(JudgeVerdict, name) == getattr(OptionChoice, name)
+    for bad in ('pilot', 3):
+        with pytest.raises(ValueError, match='unknown judge level'):
+            m.on_verdict(bad, verdict(0, True, 1.0))
 
 
 def test_repeated_step_event_is_counted_once():

@@ -2,9 +2,10 @@
 # 0.5 * r update of the proposed action (Section III.A); recorders use it for interjections.
 std_msgs/Header header  # stamp: sim time of the tick; frame_id: map
 
-uint8 TACTICIAN = 0
+# Levels numbered as in OptionChoice (one numbering for every message), top down.
+uint8 ROOT = 0
 uint8 STRATEGIST = 1
-uint8 ROOT = 2
+uint8 TACTICIAN = 2
 uint8 level         # hierarchy level the judge sits at [-]
 
 uint64 tick         # command tick of the proposal [-]
