@@ -94,3 +94,36 @@ def test_experiment_report_lists_the_physics_it_ran_with(tmp_path, physics):
     assert 'Physics of this experiment** (`--sim-config`, over the defaults above): ' \
         'contact_speed 0.1, drag 0.198, restitution 0.3.' in report
     assert json.loads((out / 'experiment.json').read_text())['sim_config']['drag'] == 0.198
+
+
+@pytest.fixture
+def world_with_physics(tmp_path):
+    """The building with its own physics (drag 0.198, restitution 0.3)."""
+    import yaml
+    from aj_sim.world import load_world
+    d = load_world('building').to_dict()
+    d.update(name='building_dragged', physics={'drag': 0.198, 'restitution': 0.3})
+    path = tmp_path / 'building_dragged.yaml'
+    path.write_text(yaml.safe_dump(d))
+    return str(path)
+
+
+def test_a_world_s_physics_is_under_the_sim_settings_file(tmp_path, world_with_physics):
+    spec = RunSpec(preset='random', world=world_with_physics, max_steps=300)
+    assert (spec.sim.drag, spec.sim.restitution) == (0.198, 0.3)
+    assert make_env(spec).config.drag == 0.198
+    assert spec.meta()['world_physics'] == {'drag': 0.198, 'restitution': 0.3}
+    assert 'world_physics' not in RunSpec(preset='random').meta()
+    over = tmp_path / 'over.yaml'
+    over.write_text('restitution: 0.5\n')
+    both = RunSpec(preset='random', world=world_with_physics, sim_config=str(over))
+    assert (both.sim.drag, both.sim.restitution) == (0.198, 0.5)
+    # the env node reads the world's physics from the world file, not from params.yaml
+    env = graph.graph_params(spec, None, 4)[f'{graph.NAMESPACE}/env']['ros__parameters']
+    assert 'drag' not in env and env['world'] == world_with_physics
+
+
+@pytest.mark.graph
+def test_lockstep_graph_in_a_world_with_physics_equals_in_process(tmp_path, ros_domain,
+                                                                 world_with_physics):
+    graph_equals_batch(tmp_path, '--world', world_with_physics, 'collisions.csv')

@@ -200,12 +200,19 @@ class RunSpec:
                                  f'settings file')
         return values
 
+    @functools.cached_property
+    def world_physics(self) -> dict:
+        """The SimConfig fields the world file's own `physics` sets ({} without one)."""
+        from aj_sim.world import world_physics
+        return world_physics(self.world_path)
+
     @property
     def sim(self):
-        """The env's SimConfig of this run: the sim settings file over the defaults, with the
-        spec's battery and step cap."""
+        """The env's SimConfig of this run: the sim settings file over the world's physics over
+        the defaults, with the spec's battery and step cap."""
         from aj_sim.config import SimConfig
-        overrides = dict(self.sim_settings, battery=self.battery_on)
+        overrides = dict(self.world_physics)
+        overrides.update(self.sim_settings, battery=self.battery_on)
         if self.max_steps is not None:
             overrides['max_steps'] = self.max_steps
         return SimConfig(**overrides)
@@ -291,6 +298,7 @@ class RunSpec:
             'agent_config': (self.agent_settings.raw if self.agent_config or self.agent_params
                              else None),
             'sim_config': dict(self.sim_settings) if self.sim_config else None,
+            **({'world_physics': dict(self.world_physics)} if self.world_physics else {}),
             'v_safe': self.sim.v_safe,
             **({'judges': {level: {**dataclasses.asdict(self.judge_config_of(level)),
                                    **self.judge_options_of(level)}

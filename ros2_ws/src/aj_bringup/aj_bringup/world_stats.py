@@ -53,6 +53,8 @@ class WorldStats:
     capped_share: MeanCI
     #: SimConfig fields set by a sim settings file (`--sim-config`); None: the defaults.
     sim_config: dict | None = None
+    #: SimConfig fields set by the world file's own `physics` (under sim_config); None: none.
+    world_physics: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready mapping: the settings, and per figure mean, half_width, low, high, n and
@@ -67,7 +69,8 @@ class WorldStats:
         return {'world': self.world, 'path': self.path, 'agent': 'random',
                 'trials': self.trials, 'episodes': self.episodes, 'seed': self.seed,
                 'max_steps': self.max_steps, 'v_safe': self.v_safe,
-                'sim_config': self.sim_config, 'figures': figures}
+                'sim_config': self.sim_config, 'world_physics': self.world_physics,
+                'figures': figures}
 
 
 #: The paper's figures for its own map (Section V.A: one trial of 150 episodes, each run to the
@@ -126,7 +129,8 @@ def world_stats(world: str, trials: int = 10, episodes: int = 150, seed: int = 1
     env = make_env(base)
     return WorldStats(env.world.name, path, trials, episodes, seed, env.config.max_steps,
                       env.config.v_safe, *(mean_ci(column) for column in columns),
-                      sim_config=base.meta()['sim_config'])
+                      sim_config=base.meta()['sim_config'],
+                      world_physics=dict(base.world_physics) or None)
 
 
 def _scaled(ci: MeanCI, factor: float) -> MeanCI:
@@ -144,6 +148,9 @@ def format_stats(stats: WorldStats) -> str:
              f'random agent, {stats.trials} trials x {stats.episodes} episodes, seed '
              f'{stats.seed}, step cap {stats.max_steps}; fast: impact speed >= '
              f'{stats.v_safe:g} m/s',
+             *(['physics (world file): ' + ', '.join(
+                 f'{key} {value}' for key, value in sorted(stats.world_physics.items()))]
+               if stats.world_physics else []),
              *(['physics (--sim-config): ' + ', '.join(
                  f'{key} {value}' for key, value in sorted(stats.sim_config.items()))]
                if stats.sim_config else []),

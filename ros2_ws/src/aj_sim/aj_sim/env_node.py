@@ -50,7 +50,7 @@ from aj_sim.config import FIELD_RANGES, SimConfig, field_docs
 from aj_sim.directions import DIRECTIONS, name as direction_name
 from aj_sim.env import EpisodeTally, UavEnv
 from aj_sim.node_main import from_value_error, ParameterError, refused
-from aj_sim.world import load_world
+from aj_sim.world import load_world, world_physics
 
 MODES = ('lockstep', 'realtime')
 MAX_SEED = 2 ** 31 - 1
@@ -115,7 +115,10 @@ def declare_parameters(node) -> tuple:
                                  *NODE_PARAMETERS[f.name])
                 for f in fields(NodeSettings)}
     docs = field_docs()
-    sim_defaults = SimConfig()
+    try:  # the world's own physics are the defaults of its fields; a parameter goes over them
+        sim_defaults = SimConfig(**world_physics(settings['world']))
+    except ValueError as exc:
+        raise ParameterError('world', str(exc)) from None
     values = {}
     for f in fields(SimConfig):
         kind, low, high, _, _ = FIELD_RANGES[f.name]

@@ -27,7 +27,7 @@ from .config import SimConfig
 from .directions import DIRECTIONS, VECTORS
 from .env import Observation, UavEnv
 from .float32 import f32
-from .world import World, WorldError, load_world, world_dirs, world_path
+from .world import World, WorldError, load_world, world_dirs, world_path, world_physics
 
 #: The registered id.
 ENV_ID = 'aj/UavNav-v0'
@@ -72,6 +72,18 @@ def _load(world, body_radius: float):
         raise WorldError(f'world: unknown world {str(world)!r}: not a file, nor one of the '
                          f'shipped worlds ({", ".join(shipped_worlds())})')
     return load_world(path, body_radius=body_radius)
+
+
+def _world_physics(world) -> dict:
+    """The `physics` of a World or a world file ({} for one without, or no such file: `_load`
+    refuses that)."""
+    if isinstance(world, World):
+        return dict(world.physics)
+    if isinstance(world, str) or hasattr(world, '__fspath__'):
+        path = world_path(world)
+        if path.is_file():
+            return world_physics(path)
+    return {} if world is not None else world_physics('building')
 
 
 def to_observation(obs) -> Observation:
@@ -169,9 +181,10 @@ class UavNavEnv(gymnasium.Env):
         if not (isinstance(pixels_per_metre, (int, float)) and 1.0 <= pixels_per_metre <= 200.0):
             raise ValueError(f'pixels_per_metre: must be within [1, 200], got '
                              f'{pixels_per_metre!r}')
-        overrides = dict(sim or {})
-        if 'battery' in overrides or 'max_steps' in overrides:
+        if 'battery' in (sim or {}) or 'max_steps' in (sim or {}):
             raise ValueError('sim: give battery and max_steps as arguments of their own')
+        overrides = _world_physics(world)  # the world's own physics, under `sim`
+        overrides.update(sim or {})
         overrides['battery'] = bool(battery)
         if max_steps is not None:
             overrides['max_steps'] = max_steps

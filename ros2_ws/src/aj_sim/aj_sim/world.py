@@ -10,6 +10,11 @@ walls are implicit at the map border. YAML keys (see config/worlds/*.yaml)::
     goal: [x0, y0, x1, y1]             # goal region of the centre (paper: lower right) [m]
     recharge: {position: [x, y], radius: r}   # recharge zone [m]
     description: '...'                 # optional, free text
+    physics: {drag: 0.198}             # optional: the world's own physics (PHYSICS_KEYS)
+
+`physics` sets SimConfig fields for runs in this world, over the SimConfig defaults and under
+any explicit setting (a `--sim-config` file, an env node parameter): a calibrated world
+carries the physics it was calibrated with, and no other world's defaults change.
 
 Any problem raises `WorldError('<file>: <key>: <problem>')`. Reachability is checked by a flood
 fill of the free configuration space (walls inflated by the body half-width) on the grid whose
@@ -28,7 +33,10 @@ import yaml
 
 DEFAULT_WORLD = 'building'
 REQUIRED_KEYS = ('name', 'size', 'walls', 'start', 'goal', 'recharge')
-OPTIONAL_KEYS = ('description',)
+OPTIONAL_KEYS = ('description', 'physics')
+#: SimConfig fields a world's `physics` may set: the physics the paper leaves open (its mass,
+#: force, v_max and command interval are given, so no world changes them).
+PHYSICS_KEYS = ('drag', 'restitution', 'contact_speed')
 #: Body half-width used by `load_world` for its reachability check (SimConfig default) [m].
 DEFAULT_BODY_RADIUS = 0.2
 
@@ -53,6 +61,8 @@ class World:
     recharge_radius: float    # [m]
     description: str = ''
     source: str = '<dict>'
+    #: The world's own physics: sorted (SimConfig field, value) pairs; () for none.
+    physics: tuple = ()
 
     # Construction ------------------------------------------------------------------------------
     @classmethod
@@ -78,6 +88,8 @@ class World:
         description = d.get('description', '')
         if not isinstance(description, str):
             fail('description', f'expected a string, got {description!r}')
+
+        physics = _physics(d.get('physics', {}), fail)
 
         width, height = _numbers(d['size'], 2, 'size', fail)
         if width <= 0 or height <= 0:
@@ -135,7 +147,8 @@ class World:
 
         world = cls(name=name, size=(width, height), walls=tuple(walls), start=(sx, sy),
                     goal=(gx0, gy0, gx1, gy1), recharge_position=(px, py),
-                    recharge_radius=radius, description=description, source=str(source))
+                    recharge_radius=radius, description=description, source=str(source),
+                    physics=physics)
         world.check_reachable(body_radius)
         return world
 
@@ -147,6 +160,8 @@ class World:
                           'radius': self.recharge_radius}}
         if self.description:
             d['description'] = self.description
+        if self.physics:
+            d['physics'] = dict(self.physics)
         return d
 
     # Geometry ----------------------------------------------------------------------------------
@@ -214,6 +229,51 @@ def _numbers(value, n, key, fail):
     return out
 
 
+def _physics(value, fail) -> tuple:
+    """The `physics` mapping as sorted (field, value) pairs, checked over the SimConfig
+    defaults (`fail` on a problem)."""
+    from .config import SimConfig
+    if not isinstance(value, dict):
+        fail('physics', f'expected a mapping of {", ".join(PHYSICS_KEYS)}, got {value!r}')
+    for key in value:
+        if key not in PHYSICS_KEYS:
+            fail(f'physics.{key}', f'unknown key (known: {", ".join(PHYSICS_KEYS)})')
+    for key, v in value.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            fail(f'physics.{key}', f'expected a number, got {v!r}')
+    try:
+        config = SimConfig.from_dict(value)
+    except ValueError as exc:
+        key = next((k for k in value if f'SimConfig.{k}:' in str(exc)), None)
+        fail(f'physics.{key}' if key else 'physics', str(exc).split(': ', 1)[-1])
+    return tuple(sorted((key, getattr(config, key)) for key in value))
+
+
+def world_physics(path) -> dict:
+    """The `physics` of a world file (or shipped world name) as a dict ({} without one), read
+    without the rest of the world's checks (`load_world` makes those); WorldError naming the
+    file for an unreadable file or a bad `physics`."""
+    path = world_path(path)
+    data = _read(path)
+    if not isinstance(data, dict) or 'physics' not in data:
+        return {}
+
+    def fail(key, problem):
+        raise WorldError(f'{path}: {key}: {problem}')
+    return dict(_physics(data['physics'], fail))
+
+
+def _read(path):
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise WorldError(f'{path}: <file>: cannot read: {exc.strerror}') from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise WorldError(f'{path}: <yaml>: invalid YAML: {" ".join(str(exc).split())}') from None
+
+
 def _overlaps(a, b) -> bool:
     """Open rectangles a and b share interior points (touching edges do not count)."""
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
@@ -269,15 +329,7 @@ def load_world(path, body_radius: float = DEFAULT_BODY_RADIUS) -> World:
     `path` may also be a bare world name such as 'building' (see `world_path`).
     """
     path = world_path(path)
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise WorldError(f'{path}: <file>: cannot read: {exc.strerror}') from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise WorldError(f'{path}: <yaml>: invalid YAML: {" ".join(str(exc).split())}') from None
-    return World.from_dict(data, source=str(path), body_radius=body_radius)
+    return World.from_dict(_read(path), source=str(path), body_radius=body_radius)
 
 
 def world_dirs() -> list:

@@ -178,3 +178,28 @@ def test_missing_file(tmp_path):
     path = tmp_path / 'nope.yaml'
     with pytest.raises(WorldError, match=f'^{path}: <file>: cannot read'):
         load_world(path)
+
+
+def test_a_world_carries_its_own_physics(tmp_path):
+    from aj_sim.world import world_physics
+    path = write(tmp_path, changed(physics={'drag': 0.198, 'restitution': 0}))
+    w = load_world(path)
+    assert w.physics == (('drag', 0.198), ('restitution', 0.0))
+    assert World.from_dict(w.to_dict()) == World.from_dict(changed(physics=dict(w.physics)))
+    assert world_physics(path) == {'drag': 0.198, 'restitution': 0.0}
+    assert load_world(write(tmp_path, GOOD, 'plain.yaml')).physics == ()
+    assert world_physics(tmp_path / 'plain.yaml') == {}
+
+
+@pytest.mark.parametrize('physics,key,problem', [
+    ({'mass': 1.0}, 'physics.mass', 'unknown key (known: drag, restitution, contact_speed)'),
+    ({'drag': 'fast'}, 'physics.drag', "expected a number, got 'fast'"),
+    ({'drag': -0.1}, 'physics.drag', 'SimConfig.drag: must be in [0, 100]'),
+    ({'restitution': 1.5}, 'physics.restitution', 'SimConfig.restitution: must be in [0, 1]'),
+    ([0.198], 'physics', 'expected a mapping'),
+])
+def test_bad_physics_is_refused(tmp_path, physics, key, problem):
+    from aj_sim.world import world_physics
+    refused(tmp_path, changed(physics=physics), key, problem)
+    with pytest.raises(WorldError, match=key.replace('.', r'\.')):
+        world_physics(tmp_path / 'w.yaml')
