@@ -233,3 +233,15 @@ def test_registration_is_idempotent_and_needs_only_the_module_name():
                             'import aj_sim, sys; print("gymnasium" in sys.modules)'],
                            capture_output=True, text=True, timeout=120)
     assert light.stdout.strip() == 'False'  # `import aj_sim` does not pull Gymnasium in
+
+
+def test_a_world_s_own_physics_is_under_sim(tmp_path):
+    import yaml
+    from aj_sim.world import load_world
+    d = dict(load_world('open_room').to_dict(), physics={'drag': 0.198})
+    path = tmp_path / 'dragged.yaml'
+    path.write_text(yaml.safe_dump(d))
+    assert UavNavEnv(world=str(path)).config.drag == 0.198
+    assert UavNavEnv(world=load_world(path)).config.drag == 0.198
+    assert UavNavEnv(world=str(path), sim={'drag': 0.0}).config.drag == 0.0
+    assert UavNavEnv(world='open_room').config.drag == 0.0
