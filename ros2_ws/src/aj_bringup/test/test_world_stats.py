@@ -190,3 +190,18 @@ def test_a_bad_sim_settings_file_is_one_error_line(tmp_path, text, needle):
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('error: '), out.stderr
     assert str(bad) in lines[0] and needle in lines[0], out.stderr
+
+
+def test_the_calibrated_world_runs_with_its_own_drag(tmp_path):
+    # the figures command on the calibrated world: it loads, its file's drag is applied and
+    # shown, and a short run gives finite figures (its real figures: docs/worlds.md)
+    out = aj('world', 'stats', 'calibrated', '--trials', '2', '--episodes', '2',
+             '--max-steps', '400', '--workers', '1', '--out', str(tmp_path / 's.json'))
+    assert out.returncode == 0, out.stderr
+    assert 'physics (world file): drag 0.198' in out.stdout
+    data = json.loads((tmp_path / 's.json').read_text())
+    assert data['world'] == 'calibrated' and data['world_physics'] == {'drag': 0.198}
+    figures = data['figures']
+    assert 1 <= figures['actions_per_episode']['mean'] <= 400
+    assert 0 < figures['collisions_per_action']['mean'] < 1
+    assert figures['fast_collisions_per_action']['mean'] < 0.01  # drag: 2.5 m/s is rare

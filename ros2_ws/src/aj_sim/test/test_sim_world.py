@@ -43,7 +43,7 @@ def refused(tmp_path, data, key, problem):
     return msg
 
 
-@pytest.mark.parametrize('name', ['building', 'open_room'])
+@pytest.mark.parametrize('name', ['building', 'open_room', 'calibrated'])
 def test_shipped_worlds_load(name):
     world = load_world(name)
     assert world.name == name
