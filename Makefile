@@ -8,7 +8,7 @@ ACTIVATE := . ros2_ws/activate.sh
 # Loopback only, and a DDS domain of this run's own unless the caller chose one.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 RUN_OUT ?= runs/main
-RUN_EPISODES ?= 10
+RUN_EPISODES ?= 15
 RUN_SEED ?= 1
 # Episode step cap of the main job, so that it lasts minutes, not hours, while the agents learn.
 RUN_MAX_STEPS ?= 2000

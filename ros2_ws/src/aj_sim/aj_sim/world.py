@@ -31,7 +31,7 @@ import sys
 
 import yaml
 
-DEFAULT_WORLD = 'building'
+DEFAULT_WORLD = 'calibrated'
 REQUIRED_KEYS = ('name', 'size', 'walls', 'start', 'goal', 'recharge')
 OPTIONAL_KEYS = ('description', 'physics')
 #: SimConfig fields a world's `physics` may set: the physics the paper leaves open (its mass,
