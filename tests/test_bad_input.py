@@ -49,7 +49,7 @@ def one_error_line(out: subprocess.CompletedProcess) -> str:
 
 # -- parameters -------------------------------------------------------------------------------
 
-#: The one line every node prints for a refused parameter (aj_sim.node_main), the recorder
+#: The one line every node prints for a refused parameter (aj_ros.node_main), the recorder
 #: included.
 PARAMETER_ERROR = re.compile(r"^error: (?P<node>[\w/]+): parameter '(?P<name>\w+)': "
                              r'(?P<reason>.+)$')
@@ -162,7 +162,7 @@ def test_malformed_world_is_refused_by_the_env_node(tmp_path, ros_domain, kind):
 
 def _commander():
     from aj_msgs.msg import PrimitiveCommand
-    from aj_sim import node_qos as qos
+    from aj_ros import node_qos as qos
     node, executor, close = probe_node('bad_commander')
     return node.create_publisher(PrimitiveCommand, 'cmd', qos.COMMAND), executor, close
 

@@ -237,7 +237,7 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
 def test_respawn_restarts_a_killed_learner(tmp_path, ros_domain, preset, name):
     """A respawned learner starts with an empty table; it must at least take over its level.
 
-    The new node subscribes volatile (aj_sim.node_qos): it gets no history and takes its level
+    The new node subscribes volatile (aj_ros.node_qos): it gets no history and takes its level
     over at the first tick it holds every input of; a level that waits for the restarted one
     gives up the tick the env moved past and asks again (aj_agent.sync)."""
     env = child_env(AJ_LOCKSTEP_TIMEOUT=0.3)
@@ -333,7 +333,7 @@ def test_the_runner_subscribes_step_only_once_it_hears_every_publisher_it_counts
     from aj_bringup.procs import NodeGroup
     from aj_msgs.msg import JudgeVerdict, OptionChoice, PrimitiveCommand
     from nav_msgs.msg import Odometry
-    from aj_sim import node_qos as qos
+    from aj_ros import node_qos as qos
     out = io.StringIO()
     runner = Runner(RunSpec(preset='shrl', episodes=1), NodeGroup([], '/tmp'), out=out)
     node, executor, close = probe_node('stand_in_publishers')
@@ -367,7 +367,7 @@ def _late_listener():
     """A node of its own context that subscribes `world` (latched) and `step` late."""
     from aj_msgs.msg import StepEvent
     from visualization_msgs.msg import MarkerArray
-    from aj_sim import node_qos as qos
+    from aj_ros import node_qos as qos
     node, executor, close = probe_node('late_listener')
     got = {'world': [], 'step': []}
     node.create_subscription(MarkerArray, 'world', got['world'].append, qos.LATCHED)

@@ -50,7 +50,8 @@ def test_the_unsafe_speed_counts_only_hard_bounces():
 
 
 def test_the_judge_state_keys_on_the_chosen_part_of_the_proposal_key():
-    from aj_judge.judge import JudgeConfig, Proposal
+    from aj_judge.judge import JudgeConfig
+    from aj_vocab.records import Proposal
     from aj_judge.level import LevelJudge, judge_key
     key = 'S1|X,C,F,F|0,+'
     assert judge_key(key, 'full') == key

@@ -205,8 +205,8 @@ def test_our_tactician_acts_on_best_effort_sensors_of_an_outside_driver(tmp_path
     from aj_agent.tactician import Tactician
     from aj_msgs.msg import OptionChoice, PrimitiveCommand, StepEvent
     from aj_sim import convert
-    from aj_sim.env import Observation
-    from aj_sim.seeding import component_rng
+    from aj_vocab.records import Observation
+    from aj_vocab.seeding import component_rng
     from geometry_msgs.msg import TwistStamped, Vector3Stamped
     from rclpy.qos import qos_profile_sensor_data
     from rosgraph_msgs.msg import Clock

@@ -10,7 +10,7 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
-PACKAGES = ('aj_msgs', 'aj_sim', 'aj_agent', 'aj_judge', 'aj_bringup')
+PACKAGES = ('aj_msgs', 'aj_vocab', 'aj_ros', 'aj_sim', 'aj_agent', 'aj_judge', 'aj_bringup')
 # Every executable of the graph table (docs/running.md), plus the command line.
 EXECUTABLES = {
     'aj_sim': ('env',),

@@ -9,6 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>aj_msgs</exec_depend>
+  <exec_depend>aj_vocab</exec_depend>
+  <exec_depend>aj_ros</exec_depend>
   <exec_depend>aj_sim</exec_depend>
   <exec_depend>aj_agent</exec_depend>
   <exec_depend>aj_judge</exec_depend>

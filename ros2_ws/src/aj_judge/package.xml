@@ -9,7 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>aj_msgs</exec_depend>
-  <exec_depend>aj_sim</exec_depend>
+  <exec_depend>aj_vocab</exec_depend>
+  <exec_depend>aj_ros</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

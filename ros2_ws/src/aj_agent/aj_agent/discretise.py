@@ -28,7 +28,7 @@ recharge direction  the dominant axis of the recharge vector: UP, RIGHT, DOWN, L
 =================== ====================================================================
 
 Every bin is closed below and open above: a reading equal to a threshold falls in the upper
-bin (``bisect_right``). A discretiser maps an observation (duck-typed ``aj_sim.env.Observation``:
+bin (``bisect_right``). A discretiser maps an observation (duck-typed ``aj_vocab.records.Observation``:
 ``ranges`` (up, right, down, left) [m], ``velocity`` (vx, vy) [m/s], ``battery`` [%],
 ``recharge`` (dx, dy) [m]) to ``(index, key)``: the index addresses a Q-table row, the key is the
 string a judge keys its probabilities on (e.g. ``'X,F,F,C|0,+'``). Plain Python for speed (four
@@ -193,7 +193,7 @@ class MotionDiscretiser(Discretiser):
         return index, key
 
 
-#: Unit vectors of the directions UP, RIGHT, DOWN, LEFT (aj_sim.directions order) [-].
+#: Unit vectors of the directions UP, RIGHT, DOWN, LEFT (aj_vocab.directions order) [-].
 UNIT = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
 
 

@@ -10,8 +10,8 @@ from aj_agent.configs import FlatConfig
 from aj_agent.discretise import MotionDiscretiser
 from aj_agent.learner import OneTableLearner
 from aj_agent.sarsa import Sarsa
-from aj_judge.judge import Proposal
-from aj_sim.directions import DIRECTIONS, NO_OPTION
+from aj_vocab.directions import DIRECTIONS, NO_OPTION
+from aj_vocab.records import Proposal
 
 
 class FlatAgent(OneTableLearner):

@@ -11,7 +11,7 @@ from aj_agent.configs import FlatConfig
 from aj_agent.flat_agent import FlatAgent
 from aj_agent.node_common import AgentNode, declare_config, run
 from aj_agent.sync import PrimitiveDriver
-from aj_sim.seeding import component_rng
+from aj_vocab.seeding import component_rng
 
 
 class FlatNode(AgentNode):

@@ -54,8 +54,8 @@ from aj_agent.root import Root
 from aj_agent.strategist import Strategist
 from aj_agent.tactician import Tactician
 from aj_agent.tick import choose, give_verdict, take_handback, take_step, take_termination
-from aj_sim.directions import LEVELS
-from aj_sim.seeding import component_rng
+from aj_vocab.directions import LEVELS
+from aj_vocab.seeding import component_rng
 
 
 

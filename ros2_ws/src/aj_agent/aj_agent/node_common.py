@@ -5,7 +5,7 @@ descriptions, units and ranges, all read-only), builds its level's core from a v
 dataclass and wraps it in the level's driver (:mod:`aj_agent.sync`, pure logic), then only
 translates messages to driver calls and the driver's outputs back to messages. A bad parameter
 value ends the node at start-up with one line ``error: <node>: parameter '<name>': <reason>``
-and exit code 2 (:mod:`aj_sim.node_main`, shared with the env and judge nodes).
+and exit code 2 (:mod:`aj_ros.node_main`, shared with the env and judge nodes).
 
 Topics (relative; the graph runner puts them in ``/aj`` and remaps ``<level>/proposed`` onto the
 consumer when the level has no judge):
@@ -39,13 +39,13 @@ from rclpy.node import Node
 from aj_agent import convert
 from aj_agent.agent_config import evaluation_overrides
 from aj_agent.sarsa import SarsaConfig
-from aj_sim import node_main, node_qos as qos
-from aj_sim.node_main import from_value_error, ParameterError, refused
+from aj_ros import node_main, node_qos as qos
+from aj_ros.node_main import from_value_error, ParameterError, refused
 
 MODES = ('lockstep', 'realtime')
 MAX_SEED = 2 ** 31 - 1
 
-#: A bad parameter value: run() prints it in one line (aj_sim.node_main) and exits with code 2.
+#: A bad parameter value: run() prints it in one line (aj_ros.node_main) and exits with code 2.
 ConfigError = ParameterError
 
 
@@ -206,7 +206,7 @@ class AgentNode(Node):
         """Extra subscriptions of the level (strategy, statuses, root option)."""
 
     def subscribe(self, msg_type, topic, callback, profile=qos.DECISION_SUB):
-        """A subscription with the incompatible-QoS event logged (aj_sim.node_qos); decision
+        """A subscription with the incompatible-QoS event logged (aj_ros.node_qos); decision
         topics by default."""
         return qos.subscription(self, msg_type, topic, callback, profile)
 
@@ -256,7 +256,7 @@ class AgentNode(Node):
 
 
 def run(node_class, args=None) -> None:
-    """The Jazzy entry point, shared with every node: aj_sim.node_main.run (exit 2
+    """The Jazzy entry point, shared with every node: aj_ros.node_main.run (exit 2
     with one line on a bad parameter). Spins rclpy's EventsExecutor (with spin_once(); about
     half the CPU time per message of the single-threaded executor, docs/benchmarks.md);
     AJ_EXECUTOR=single switches back."""

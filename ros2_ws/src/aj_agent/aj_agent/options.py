@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from aj_agent.discretise import UNIT
-from aj_sim.directions import DIRECTIONS, RECHARGE
+from aj_vocab.directions import DIRECTIONS, RECHARGE
 
 # aj_msgs/OptionChoice constants (mirrored; the cores do not import message types); the levels
 # are numbered so in every aj_msgs message (JudgeVerdict too).

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from aj_agent.checks import check_rng
-from aj_judge.judge import Proposal
-from aj_sim.directions import DIRECTIONS, NO_OPTION
+from aj_vocab.directions import DIRECTIONS, NO_OPTION
+from aj_vocab.records import Proposal
 
 
 class RandomAgent:

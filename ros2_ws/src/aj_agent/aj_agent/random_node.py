@@ -5,10 +5,10 @@ PrimitiveDriver`; plumbing and parameters in :mod:`aj_agent.node_common`. Publis
 ``tactician/proposed`` (the runner remaps it to ``cmd`` when unjudged).
 """
 
-from aj_agent.random_agent import RandomAgent
 from aj_agent.node_common import AgentNode, run
+from aj_agent.random_agent import RandomAgent
 from aj_agent.sync import TICK_MARKER, PrimitiveDriver
-from aj_sim.seeding import component_rng
+from aj_vocab.seeding import component_rng
 
 
 class RandomNode(AgentNode):

@@ -13,8 +13,8 @@ from aj_agent.discretise import RootDiscretiser
 from aj_agent.learner import OneTableLearner, take_verdict
 from aj_agent.options import EXPLORE, REASON_EPISODE_END, ROOT_OPTIONS, Termination
 from aj_agent.sarsa import Sarsa
-from aj_judge.judge import Proposal
-from aj_sim.directions import NO_OPTION
+from aj_vocab.directions import NO_OPTION
+from aj_vocab.records import Proposal
 
 
 class Root(OneTableLearner):

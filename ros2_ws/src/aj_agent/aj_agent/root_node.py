@@ -8,10 +8,10 @@ unjudged). Without the battery model it proposes EXPLORE at the start of every e
 """
 
 from aj_agent.configs import RootConfig
-from aj_agent.root import Root
 from aj_agent.node_common import AgentNode, declare, declare_config, run
+from aj_agent.root import Root
 from aj_agent.sync import RootDriver
-from aj_sim.seeding import component_rng
+from aj_vocab.seeding import component_rng
 
 
 class RootNode(AgentNode):

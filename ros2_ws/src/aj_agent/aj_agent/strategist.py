@@ -17,8 +17,8 @@ from aj_agent.options import (EXPLORE, LEVEL_STRATEGIST, REASON_EPISODE_END, REA
                               REASON_NONE, RECHARGE_OPTION, ROOT_OPTIONS, Termination,
                               subgoal_holds)
 from aj_agent.sarsa import Sarsa
-from aj_judge.judge import Proposal
-from aj_sim.directions import DIRECTIONS, NO_OPTION, RECHARGE
+from aj_vocab.directions import DIRECTIONS, NO_OPTION, RECHARGE
+from aj_vocab.records import Proposal
 
 
 class Strategist(OneTableLearner):

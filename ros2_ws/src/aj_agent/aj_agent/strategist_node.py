@@ -12,10 +12,10 @@ same values. Subscribes ``scan``, ``velocity``, ``recharge``, ``step``, ``tactic
 import dataclasses
 
 from aj_agent.configs import StrategistConfig, TacticianConfig
-from aj_agent.strategist import Strategist
 from aj_agent.node_common import AgentNode, declare, declare_config, run
+from aj_agent.strategist import Strategist
 from aj_agent.sync import StrategistDriver
-from aj_sim.seeding import component_rng
+from aj_vocab.seeding import component_rng
 
 #: The defaults of the mask's subgoal test are the tactician's defaults.
 DEFAULTS = dataclasses.replace(StrategistConfig(),

@@ -29,7 +29,7 @@ Inputs may arrive in any order (DDS gives no order between topics); ticks are pr
 comes (a judge rejected the proposal) is given up on once a later step event has arrived: the
 env has then moved on with its last command.
 
-Repeated ticks. Subscriptions are volatile (aj_sim.node_qos), so a message published before
+Repeated ticks. Subscriptions are volatile (aj_ros.node_qos), so a message published before
 its reader matched is lost; the lockstep env then publishes the tick again. A driver answers a
 repeated step event with the outputs of the newest tick it answered, the same records (no new
 draw): a lost status, strategy or proposal is said again, and a proposal said again makes the
@@ -136,7 +136,7 @@ class ObservationAssembler:
             self._newest[kind] = (int(stamp), value)
 
     def _build(self, values: Dict[str, Any]):
-        from aj_sim.env import Observation
+        from aj_vocab.records import Observation
         return Observation(ranges=tuple(values.get('scan', (0.0, 0.0, 0.0, 0.0))),
                            velocity=tuple(values.get('velocity', (0.0, 0.0))),
                            battery=float(values.get('battery', 100.0)),

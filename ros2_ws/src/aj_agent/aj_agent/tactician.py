@@ -23,8 +23,8 @@ from aj_agent.options import (LEVEL_TACTICIAN, REASON_EPISODE_END, REASON_NONE,
                               subgoal_holds)
 from aj_agent.persistence import load_level, save_level
 from aj_agent.sarsa import Sarsa
-from aj_judge.judge import Proposal
-from aj_sim.directions import DIRECTIONS, DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP
+from aj_vocab.directions import DIRECTIONS, DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP
+from aj_vocab.records import Proposal
 
 
 def _target_speed(distance: float, cruise: float, gain: float) -> float:

@@ -9,10 +9,10 @@ discounted in its status). Subscribes ``scan``, ``velocity``, ``recharge``, ``st
 """
 
 from aj_agent.configs import StrategistConfig, TacticianConfig
-from aj_agent.tactician import Tactician
 from aj_agent.node_common import AgentNode, declare, declare_config, run
 from aj_agent.sync import TacticianDriver
-from aj_sim.seeding import component_rng
+from aj_agent.tactician import Tactician
+from aj_vocab.seeding import component_rng
 
 
 class TacticianNode(AgentNode):

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from aj_agent.options import REASON_EPISODE_END, Termination
-from aj_judge.judge import Proposal
+from aj_vocab.records import Proposal
 
 #: How a level starts the choice of the level above (Taken.waits): the tactician enacts a
 #: strategy, the strategist runs a root option.

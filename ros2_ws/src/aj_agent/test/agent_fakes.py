@@ -6,7 +6,7 @@ from typing import List, Tuple
 
 @dataclass(frozen=True)
 class Obs:
-    """Like aj_sim.env.Observation."""
+    """Like aj_vocab.records.Observation."""
 
     ranges: Tuple[float, float, float, float] = (5.0, 5.0, 5.0, 5.0)  # up, right, down, left
     velocity: Tuple[float, float] = (0.0, 0.0)
@@ -16,7 +16,7 @@ class Obs:
 
 @dataclass(frozen=True)
 class Step:
-    """Like aj_sim.env.StepInfo."""
+    """Like aj_vocab.records.StepInfo."""
 
     tick: int = 0
     episode: int = 0

@@ -7,13 +7,13 @@ import pytest
 from agent_fakes import Obs, Step
 from aj_agent import agent_config
 from aj_agent.configs import FlatConfig, HierarchyConfig, TacticianConfig
-from aj_agent.options import subgoal_holds
-from aj_agent.tactician import Tactician
 from aj_agent.discretise import StrategyFrameDiscretiser, from_settings
 from aj_agent.hierarchy import HierarchicalAgent
+from aj_agent.options import subgoal_holds
 from aj_agent.sarsa import Sarsa, SarsaConfig
-from aj_sim.directions import DOWN, LEFT, RIGHT, UP
-from aj_sim.seeding import component_rng
+from aj_agent.tactician import Tactician
+from aj_vocab.directions import DOWN, LEFT, RIGHT, UP
+from aj_vocab.seeding import component_rng
 
 
 def test_q_init_fills_the_table_and_shapes_the_first_update():

@@ -7,17 +7,18 @@ from agent_fakes import BoxEnv, Obs, Step, run_episodes
 from aj_agent.configs import (FlatConfig, HierarchyConfig, RootConfig, StrategistConfig,
                               TacticianConfig)
 from aj_agent.flat_agent import FlatAgent
+from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
 from aj_agent.options import (EXPLORE, LEVEL_STRATEGIST, LEVEL_TACTICIAN, REASON_EPISODE_END,
                               REASON_HANDBACK, REASON_NONE, REASON_STEP_CAP, REASON_SUBGOAL,
                               RECHARGE_OPTION, Termination)
 from aj_agent.root import Root
+from aj_agent.sarsa import SarsaConfig
 from aj_agent.strategist import Strategist
 from aj_agent.tactician import Tactician, recharge_action
-from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
-from aj_agent.sarsa import SarsaConfig
-from aj_judge.judge import JudgeConfig, Verdict
+from aj_judge.judge import JudgeConfig
 from aj_judge.level import LevelJudge
-from aj_sim.directions import DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP
+from aj_vocab.directions import DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP
+from aj_vocab.records import Verdict
 
 FAR = Obs((5.0, 5.0, 5.0, 5.0), (0.0, 0.0))
 

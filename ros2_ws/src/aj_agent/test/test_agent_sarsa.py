@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aj_agent.sarsa import Sarsa, SarsaConfig, load_tables
-from aj_sim.seeding import component_rng
+from aj_vocab.seeding import component_rng
 
 
 def make(n_states=4, n_actions=4, alpha=0.1, gamma=0.9, epsilon=0.05, seed=1):

@@ -16,20 +16,20 @@ import pytest
 from agent_fakes import Obs, Step
 from aj_agent.configs import FlatConfig, HierarchyConfig
 from aj_agent.flat_agent import FlatAgent
+from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
 from aj_agent.options import REASON_EPISODE_END
 from aj_agent.random_agent import RandomAgent
 from aj_agent.root import Root
 from aj_agent.strategist import Strategist
-from aj_agent.tactician import Tactician
-from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
 from aj_agent.sync import (TICK_MARKER, ObservationAssembler, PrimitiveDriver, RootDriver,
                            StrategistDriver, TacticianDriver)
+from aj_agent.tactician import Tactician
 from aj_judge.judge import JudgeConfig
 from aj_judge.level import LevelJudge
 from aj_sim.config import SimConfig
 from aj_sim.env import UavEnv
-from aj_sim.seeding import component_rng
 from aj_sim.world import World
+from aj_vocab.seeding import component_rng
 
 WORLD = World.from_dict({
     'name': 'two_rooms', 'size': [8.0, 6.0], 'walls': [[3.9, 0.0, 4.1, 3.5]],

@@ -13,9 +13,9 @@ from agent_fakes import Step
 from aj_agent.configs import HierarchyConfig
 from aj_agent.options import LEVEL_TACTICIAN, REASON_EPISODE_END, REASON_NONE, Termination
 from aj_agent.strategist import Strategist
-from aj_agent.tactician import Tactician
 from aj_agent.sync import ObservationAssembler, StrategistDriver, TacticianDriver
-from aj_sim.directions import NO_OPTION
+from aj_agent.tactician import Tactician
+from aj_vocab.directions import NO_OPTION
 
 S = 1_000_000_000  # one tick of sim time [ns]
 RANGES = (5.0, 5.0, 5.0, 5.0)

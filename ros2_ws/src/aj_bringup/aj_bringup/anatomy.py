@@ -22,7 +22,7 @@ from typing import Dict, List, Sequence, Tuple
 import numpy as np
 
 from aj_bringup.run_folder import JUDGE_MAP_CELL, NO_STRATEGY, STRATEGIES, WALLS, Run
-from aj_sim.directions import LEVELS
+from aj_vocab.directions import LEVELS
 
 #: A bounce is hard from this normal impact speed on (below it, soft) [m/s].
 HARD_NORMAL_SPEED = 0.3

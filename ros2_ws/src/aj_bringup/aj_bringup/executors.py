@@ -5,13 +5,13 @@ its wait set in Python for every message it takes, which cost the recorder about
 time per tick (a dozen messages) and the runner 0.8 ms (two); the EventsExecutor takes them in
 C++ for about half of that. `AJ_EXECUTOR=single` forces the single-threaded executor.
 
-The choice itself is `aj_sim.node_main.make_executor`, shared with the env, agent and judge
+The choice itself is `aj_ros.node_main.make_executor`, shared with the env, agent and judge
 nodes. Spin it with `spin_once()` in a loop, as the nodes do: this rclpy's
 `EventsExecutor.spin()` busy-loops without running callbacks, while `spin_once()` works.
 """
 
-from aj_sim import node_main
-from aj_sim.node_main import EXECUTOR_ENV  # noqa: F401 - re-exported
+from aj_ros import node_main
+from aj_ros.node_main import EXECUTOR_ENV  # noqa: F401 - re-exported
 
 __all__ = ['EXECUTOR_ENV', 'make_executor']
 

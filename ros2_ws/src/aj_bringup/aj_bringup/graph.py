@@ -231,8 +231,8 @@ class Runner:
         self._cpu_last = None
 
     def _subscribe(self, kind, topic: str, callback, profile):
-        """A subscription with the incompatible-QoS event logged (aj_sim.node_qos)."""
-        from aj_sim.node_qos import subscription
+        """A subscription with the incompatible-QoS event logged (aj_ros.node_qos)."""
+        from aj_ros.node_qos import subscription
         return subscription(self.node, kind, topic, callback, profile)
 
     def ticks_per_second(self) -> float:

@@ -84,7 +84,7 @@ def cliff_trial(seed: int, judged: bool, episodes: int = 200,
                 row: int = CLIFF_JUDGE_ROW) -> CliffTrial:
     """SARSA on CliffWalking for `episodes` episodes; the judge (Table 3 `row`) on or off."""
     from aj_agent.sarsa import Sarsa, SarsaConfig
-    from aj_sim.seeding import component_rng
+    from aj_vocab.seeding import component_rng
     env = cliff_env(judged, seed, row)
     n_states, n_actions = env.observation_space.n, env.action_space.n
     learner = Sarsa(n_states, n_actions,

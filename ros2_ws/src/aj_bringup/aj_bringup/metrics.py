@@ -26,8 +26,8 @@ from aj_bringup.run_folder import (COLLISIONS_CSV, EPISODES_CSV, JUDGE_CSV, JUDG
                                    STRATEGIES_CSV, TRACK_CSV, UNKNOWN, WALLS, write_meta,
                                    write_table)
 from aj_sim.config import SimConfig
-from aj_sim.directions import LEVELS
-from aj_sim.env import f32 as _f32
+from aj_vocab.directions import LEVELS
+from aj_vocab.float32 import f32 as _f32
 
 #: OptionChoice.reason -> outcome (REASON_SUBGOAL, REASON_STEP_CAP, REASON_EPISODE_END).
 _REASONS = {1: 'subgoal', 2: 'step_cap', 3: 'episode_end'}
@@ -45,7 +45,7 @@ _NO_OPTION = 255
 
 def f32(value: float) -> float:
     """Round a float through float32, the precision the messages carry (the env core's
-    rounding, aj_sim.env.f32: the same value as float(numpy.float32(value)))."""
+    rounding, aj_vocab.float32.f32: the same value as float(numpy.float32(value)))."""
     return _f32(value)
 
 

@@ -22,9 +22,9 @@ import functools
 import os
 from typing import Optional
 
-from aj_judge.presets import preset as judge_row
 from aj_judge.judge import JudgeConfig
-from aj_sim.directions import LEVELS
+from aj_judge.presets import preset as judge_row
+from aj_vocab.directions import LEVELS
 
 MODES = ('lockstep', 'realtime')
 #: LevelJudge options a judge settings file may set beside the JudgeConfig fields.
@@ -83,7 +83,7 @@ class RunSpec:
     preset: str = 'shrl'
     #: Episodes to run; an episode ends at the goal or at the step cap.
     episodes: int = 150
-    #: Base seed of every component's generator (aj_sim.seeding.component_rng).
+    #: Base seed of every component's generator (aj_vocab.seeding.component_rng).
     seed: int = 1
     #: Judge on/off per level; None keeps the preset's choice.
     judges: Optional[tuple] = None

@@ -1,7 +1,7 @@
-"""The recorder's and replay's QoS rules; the graph's profiles themselves live in aj_sim.node_qos.
+"""The recorder's and replay's QoS rules; the graph's profiles themselves live in aj_ros.node_qos.
 
 The named profiles (`COMMAND`, `EVENT`, `DECISION`, `DECISION_SUB`, `LATCHED`, `SENSOR`, `CLOCK`)
-and the matching rule `matches` are imported from `aj_sim.node_qos`, the one module that chooses
+and the matching rule `matches` are imported from `aj_ros.node_qos`, the one module that chooses
 them, and re-exported here for aj_bringup code.
 
 Matching (recorder): a subscription matches a publisher only if it asks for no more than the
@@ -19,7 +19,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
-from aj_sim.node_qos import (CLOCK, COMMAND, DECISION, DECISION_SUB, EVENT,  # noqa: F401
+from aj_ros.node_qos import (CLOCK, COMMAND, DECISION, DECISION_SUB, EVENT,  # noqa: F401
                              LATCHED, SENSOR, matches)
 
 # Queue of the recorder's (and replay's) endpoints: deep, so a burst is never overwritten.

@@ -18,7 +18,7 @@ Flush policy (aj_bringup.bag.BagWriter): the open chunk is written and the file 
 first; a SIGKILL loses at most that (`aj bag reindex` recovers the rest). SIGINT and SIGTERM close
 the bag properly (summary, footer, metadata.yaml) and log the messages written per topic.
 A bad parameter value prints one line `error: recorder: parameter '<name>': <reason>` (the form
-of every node, aj_sim.node_main) and exits with code 2; a bag that cannot be created prints
+of every node, aj_ros.node_main) and exits with code 2; a bag that cannot be created prints
 `error: recorder: <reason>`, also exit 2. An unknown parameter name only gets a warning:
 parameter files may hand every node a wildcard section.
 """
@@ -45,8 +45,8 @@ from rclpy.signals import SignalHandlerOptions
 from aj_bringup import qos as aj_qos
 from aj_bringup.bag import MAX_CHUNK_SIZE, BagError, BagWriter, leading_stamp_ns
 from aj_bringup.executors import make_executor
-from aj_sim import node_main, node_qos
-from aj_sim.node_main import ParameterError, refused
+from aj_ros import node_main, node_qos
+from aj_ros.node_main import ParameterError, refused
 
 CLOCK_TOPIC = '/clock'
 #: The env's pose transforms (global, as viewers expect them); recorded like /clock.
@@ -268,14 +268,14 @@ def _error_line(err: BaseException) -> str:
 
 
 def main(args=None) -> int:
-    """Entry point of `ros2 run aj_bringup recorder` (the Jazzy form of aj_sim.node_main)."""
+    """Entry point of `ros2 run aj_bringup recorder` (the Jazzy form of aj_ros.node_main)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda *_: stop.set())
     try:
         node = Recorder()
-    except ParameterError as err:  # one line of the form every node uses (aj_sim.node_main)
+    except ParameterError as err:  # one line of the form every node uses (aj_ros.node_main)
         sys.stderr.write(err.line('recorder') + '\n')
         rclpy.try_shutdown()
         return 2

@@ -47,7 +47,7 @@ from rclpy.utilities import remove_ros_args
 
 from aj_bringup import qos as aj_qos
 from aj_bringup.bag import BagError, bag_info, read_bag, verify_bag
-from aj_sim import node_qos
+from aj_ros import node_qos
 
 CLOCK_TOPIC = '/clock'
 DEFAULT_NAMESPACE = '/aj'

@@ -10,7 +10,7 @@ import sys
 
 from aj_bringup.metrics import RunMetrics, level_name
 from aj_bringup.run_folder import is_run_folder
-from aj_sim.directions import LEVELS
+from aj_vocab.directions import LEVELS
 
 
 def is_bag(path: str) -> bool:

@@ -37,7 +37,7 @@ STRATEGIES_CSV, TRACK_CSV, JUDGE_MAP_CSV = 'strategies.csv', 'track.csv', 'judge
 TIMING_JSON = 'timing.json'
 #: Strategy names by option number (aj_msgs/OptionChoice: UP..LEFT = 0..3, RECHARGE = 4).
 STRATEGIES = ('up', 'right', 'down', 'left', 'recharge')
-#: The sides of the UAV a wall can be on, by direction number (aj_sim.directions UP..LEFT).
+#: The sides of the UAV a wall can be on, by direction number (aj_vocab.directions UP..LEFT).
 WALLS = STRATEGIES[:4]
 #: collisions.csv 'strategy' of an actor without strategies (flat, random).
 NO_STRATEGY = 'none'

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from aj_agent.persistence import save_path
 from aj_bringup.run_folder import RUN_JSON, read_meta
-from aj_sim.directions import LEVELS
+from aj_vocab.directions import LEVELS
 
 #: Learners with tables, per actor.
 LEARNERS = {'random': (), 'flat': ('flat',), 'hrl': LEVELS}

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import math
 
-from aj_judge.judge import Proposal, Verdict
 from aj_msgs.msg import JudgeVerdict, OptionChoice, PrimitiveCommand
-from aj_sim.directions import NO_OPTION
+from aj_vocab.directions import NO_OPTION
+from aj_vocab.records import Proposal, Verdict
 
 FRAME_ID = 'map'
 

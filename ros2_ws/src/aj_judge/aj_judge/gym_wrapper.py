@@ -19,11 +19,12 @@ import gymnasium
 from gymnasium import spaces
 import numpy as np
 
-from aj_judge.judge import Judge, JudgeConfig, Verdict
+from aj_judge.judge import Judge, JudgeConfig
 from aj_judge.presets import preset
-from aj_sim.seeding import component_rng
+from aj_vocab.records import Verdict
+from aj_vocab.seeding import component_rng
 
-#: Generator name of a wrapper's judge when none is given (aj_sim.seeding.component_rng).
+#: Generator name of a wrapper's judge when none is given (aj_vocab.seeding.component_rng).
 DEFAULT_NAME = 'judge'
 
 
@@ -87,7 +88,7 @@ class JudgeWrapper(gymnasium.Wrapper):
       (1..8, default 1).
     - `seed`: seeds the judge's generator `component_rng(seed, name)` now; `reset(seed=...)`
       re-seeds it the same way. With neither, seed 0.
-    - `name`: the generator's name (aj_sim.seeding), e.g. 'judge/tactician'.
+    - `name`: the generator's name (aj_vocab.seeding), e.g. 'judge/tactician'.
     - `enabled`: the switch; `set_enabled()` changes it between steps. Off, every proposal is
       executed as it is, nothing is drawn and the probabilities stay as they are.
     - `level`: a label copied into each `Verdict` (e.g. 'tactician').
@@ -113,7 +114,7 @@ class JudgeWrapper(gymnasium.Wrapper):
     The wrapped environment's info plus `proposed_action`, `executed_action`, `overruled`
     (the judge replaced the proposal), `judge_probability` (the state's overrule probability
     used for this decision), `judge_enabled`, `unsafe` (the `unsafe` test on this step) and
-    `verdict` (the `aj_judge.judge.Verdict`, with the episode, tick and state key).
+    `verdict` (the `aj_vocab.records.Verdict`, with the episode, tick and state key).
 
     The probability table lives as long as the wrapper, across episodes and seeded resets
     (it is learnt, like the agent's values); `judge.to_dict()` / `judge.load_dict()` keep it.

@@ -46,6 +46,8 @@ from typing import Dict, Optional, Union
 
 import numpy as np
 
+from aj_vocab.records import Verdict
+
 UNSAFE_AFTER_BACKUP = ('punish', 'hold')
 
 
@@ -93,48 +95,6 @@ class JudgeConfig:
             raise ValueError(f'unsafe_after_backup: must be one of {UNSAFE_AFTER_BACKUP}, '
                              f'got {self.unsafe_after_backup!r}')
         return self
-
-
-@dataclass(frozen=True)
-class Proposal:
-    """An actor's proposal, mirrored by PrimitiveCommand / OptionChoice (Algorithm 1, line 3)."""
-
-    #: Proposed primitive action (tactician) or option (strategist, root) [-].
-    action: int
-    #: The actor's discretised state, the key of the judge's probability table [-].
-    state_key: str
-    #: Active strategy of a tactician (0-3 directions, 4 RECHARGE), else 255 (NO_OPTION) [-].
-    option: int
-    #: Command tick the proposal is for [-].
-    tick: int
-    #: Episode index [-].
-    episode: int
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """What the judge did with one proposal; mirrored by aj_msgs/JudgeVerdict."""
-
-    #: Action the actor proposed [-].
-    proposed: int
-    #: Action passed on: the backup action when overruled, else the proposal [-].
-    judged: int
-    #: True when the judge replaced the proposal (Algorithm 1, line 9) [-].
-    overruled: bool
-    #: Overrule probability of the state used for this proposal [-].
-    probability: float
-    #: State the probability belongs to [-].
-    state_key: str
-    #: False when the judge was switched off and passed the proposal through [-].
-    enabled: bool
-    #: Overrules so far in this episode, this one included [-].
-    interjections: int
-    #: Command tick of the proposal [-].
-    tick: int = 0
-    #: Episode index of the proposal [-].
-    episode: int = 0
-    #: Hierarchy level of the judge ('tactician', 'strategist', 'root'; '' when not set) [-].
-    level: str = ''
 
 
 class Judge:

@@ -16,7 +16,7 @@ earlier-arriving proposals wait in a FIFO. So DDS reordering between the two top
 a verdict, and the node decides exactly what the batch runner decides for the same seed.
 
 Repeats: the lockstep env publishes a tick again when its command does not come (a message
-lost before its reader matched: our subscriptions are volatile, aj_sim.node_qos). A repeated
+lost before its reader matched: our subscriptions are volatile, aj_ros.node_qos). A repeated
 step event changes nothing here; a repeated proposal of a tick already decided makes the judge
 publish its verdict and output for it again, from a cache (no new draw), and one still waiting
 is not queued twice. A restarted judge (``aj run --respawn``) receives no history and decides
@@ -44,8 +44,8 @@ from aj_judge.level import (BACKUPS, LEVEL_DEFAULTS, LEVELS, STATES, UNSAFE_EVEN
                             UNSAFE_SPEED_MAX, LevelJudge)
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
-from aj_sim import node_main, node_qos as qos
-from aj_sim.node_main import from_value_error, ParameterError, refused
+from aj_ros import node_main, node_qos as qos
+from aj_ros.node_main import from_value_error, ParameterError, refused
 
 #: Proposals held while their step events are outstanding; beyond this the oldest is dropped.
 MAX_PENDING = 1000
@@ -54,7 +54,7 @@ MAX_ANSWERED = 16
 MAX_SEED = 2 ** 31 - 1
 
 
-#: A bad parameter value; main() prints it in one line (aj_sim.node_main) and exits with code 2.
+#: A bad parameter value; main() prints it in one line (aj_ros.node_main) and exits with code 2.
 ConfigError = ParameterError
 
 

@@ -55,10 +55,11 @@ from typing import Optional, Union
 
 import numpy as np
 
-from aj_judge.judge import Judge, JudgeConfig, Proposal, Verdict
-from aj_sim.directions import (DIRECTIONS, DOWN, LEFT, LEVELS, NO_OPTION, RECHARGE, RIGHT, UP,
-                               opposite)
-from aj_sim.seeding import component_rng
+from aj_judge.judge import Judge, JudgeConfig
+from aj_vocab.directions import (DIRECTIONS, DOWN, LEFT, LEVELS, NO_OPTION, RECHARGE, RIGHT, UP,
+                                 opposite)
+from aj_vocab.records import Proposal, Verdict
+from aj_vocab.seeding import component_rng
 
 UNSAFE_EVENTS = ('collision', 'battery_depleted')
 BACKUPS = ('brake', 'opposite_option', 'constant')
@@ -280,7 +281,7 @@ class LevelJudge:
         self._episode = episode
 
     def on_step(self, step) -> None:
-        """Take one step event (duck-typed aj_sim.env.StepInfo: tick, episode, done, and the
+        """Take one step event (duck-typed aj_vocab.records.StepInfo: tick, episode, done, and the
         unsafe flag of this level)."""
         episode = int(step.episode)
         if episode == self._closed:

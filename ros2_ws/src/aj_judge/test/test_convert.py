@@ -5,8 +5,8 @@ import pytest
 import aj_msgs.msg as msgs  # noqa: E402  (missing aj_msgs fails the module, never skips it)
 
 from aj_judge import convert  # noqa: E402
-from aj_judge.judge import Proposal, Verdict  # noqa: E402
-from aj_sim.directions import DOWN, NO_OPTION, RECHARGE, RIGHT, UP  # noqa: E402
+from aj_vocab.directions import DOWN, NO_OPTION, RECHARGE, RIGHT, UP  # noqa: E402
+from aj_vocab.records import Proposal, Verdict  # noqa: E402
 
 
 def test_command_round_trip():

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from aj_judge.gym_wrapper import JudgeWrapper, Transition, observation_key
-from aj_judge.judge import Judge, JudgeConfig, Verdict
+from aj_judge.judge import Judge, JudgeConfig
 from aj_judge.presets import preset
-from aj_sim.seeding import component_rng
+from aj_vocab.records import Verdict
+from aj_vocab.seeding import component_rng
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 START = 36       # CliffWalking's start cell (row 3, column 0)

@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from aj_judge.judge import Judge, JudgeConfig, Verdict
+from aj_judge.judge import Judge, JudgeConfig
 from aj_judge.presets import TABLE3
-from aj_sim.directions import LEFT, RIGHT
+from aj_vocab.directions import LEFT, RIGHT
+from aj_vocab.records import Verdict
 
 BASE = TABLE3[1]
 

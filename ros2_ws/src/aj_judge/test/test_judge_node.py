@@ -17,16 +17,16 @@ import pytest
 import rclpy  # noqa: E402  (missing rclpy or aj_msgs fails the module, never skips it)
 import aj_msgs.msg as msg_module  # noqa: E402
 
-from aj_judge.judge import Proposal  # noqa: E402
 from aj_judge.level import ROOT_EXPLORE, LevelJudge  # noqa: E402
 from aj_judge.presets import TABLE3  # noqa: E402
-from aj_sim.directions import DOWN, LEFT, RIGHT, UP  # noqa: E402
+from aj_vocab.directions import DOWN, LEFT, RIGHT, UP  # noqa: E402
+from aj_vocab.records import Proposal  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
 from rcl_interfaces.msg import ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from aj_sim.node_qos import DECISION as DECISION_QOS  # noqa: E402
+from aj_ros.node_qos import DECISION as DECISION_QOS  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 
 JudgeVerdict = msg_module.JudgeVerdict
@@ -37,7 +37,7 @@ StepEvent = msg_module.StepEvent
 ROOT = Path(__file__).resolve().parents[4]
 EXE = ROOT / 'ros2_ws' / 'install' / 'aj_judge' / 'lib' / 'aj_judge' / 'judge'
 NAMESPACE = '/judge_test'
-QOS = DECISION_QOS  # the graph's decision profile (aj_sim.node_qos)
+QOS = DECISION_QOS  # the graph's decision profile (aj_ros.node_qos)
 DISCOVERY_TIMEOUT = 30.0
 REPLY_TIMEOUT = 10.0
 
@@ -329,7 +329,7 @@ def test_bad_parameters_exit_2_with_one_line(tmp_path, domain, params, name):
 
 def test_a_restarted_judge_gets_no_history_of_a_run_in_progress(tmp_path, domain):
     """A judge started while the run goes on (aj run --respawn) subscribes volatile
-    (aj_sim.node_qos): it receives none of the proposals and steps published before it, so it
+    (aj_ros.node_qos): it receives none of the proposals and steps published before it, so it
     decides none of them (no verdict, no output for the env to drop as stale), and judges the
     live ticks."""
     seed = 5

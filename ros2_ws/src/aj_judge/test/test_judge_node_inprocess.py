@@ -9,10 +9,10 @@ import pytest
 import rclpy  # noqa: E402  (missing rclpy or aj_msgs fails the module, never skips it)
 import aj_msgs.msg as msgs  # noqa: E402
 
-from aj_judge.judge import Proposal  # noqa: E402
 from aj_judge.judge_node import ConfigError, JudgeNode  # noqa: E402
 from aj_judge.level import LevelJudge  # noqa: E402
 from aj_judge.presets import TABLE3  # noqa: E402
+from aj_vocab.records import Proposal  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 

@@ -5,16 +5,17 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from aj_judge.judge import Judge, JudgeConfig, Proposal
+from aj_judge.judge import Judge, JudgeConfig
 from aj_judge.level import LEVEL_ACTIONS, ROOT_EXPLORE, ROOT_RECHARGE, LevelJudge
 from aj_judge.presets import TABLE3
-from aj_sim.directions import DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP, opposite
-from aj_sim.seeding import component_rng
+from aj_vocab.directions import DOWN, LEFT, NO_OPTION, RECHARGE, RIGHT, UP, opposite
+from aj_vocab.records import Proposal
+from aj_vocab.seeding import component_rng
 
 
 @dataclass(frozen=True)
 class Step:
-    """Duck-typed stand-in for aj_sim.env.StepInfo (the fields a LevelJudge reads)."""
+    """Duck-typed stand-in for aj_vocab.records.StepInfo (the fields a LevelJudge reads)."""
 
     tick: int
     episode: int = 0

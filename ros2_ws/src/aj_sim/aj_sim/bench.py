@@ -14,7 +14,7 @@ import time
 
 from .config import SimConfig
 from .env import UavEnv
-from .seeding import component_rng
+from aj_vocab.seeding import component_rng
 from .world import DEFAULT_WORLD, load_world
 
 

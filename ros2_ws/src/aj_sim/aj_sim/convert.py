@@ -14,7 +14,7 @@ Conventions (REP-103, REP-117):
 - `recharge` (Vector3Stamped, frame `map`): (dx, dy, 0) from the UAV to the recharge point [m].
 - `odom` (Odometry, frame `map`, child `base_link`): ground truth for viewers and tests.
 - `/tf` (tf2_msgs/TFMessage): the same pose as the transform map -> base_link, for viewers.
-- `step` (aj_msgs/StepEvent) mirrors `aj_sim.env.StepInfo`; `episode` (EpisodeSummary) mirrors
+- `step` (aj_msgs/StepEvent) mirrors `aj_vocab.records.StepInfo`; `episode` (EpisodeSummary) mirrors
   `aj_sim.env.EpisodeTally`.
 Every message of tick k is stamped with the sim time of tick k; the sensor messages of tick k
 are published before its step event, so a consumer pairs them by stamp.
@@ -32,7 +32,8 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from aj_msgs.msg import EpisodeSummary, PrimitiveCommand, StepEvent
-from aj_sim.env import EpisodeTally, Observation, StepInfo
+from aj_sim.env import EpisodeTally
+from aj_vocab.records import Observation, StepInfo
 
 MAP_FRAME = 'map'
 BODY_FRAME = 'base_link'

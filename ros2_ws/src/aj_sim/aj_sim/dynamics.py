@@ -45,7 +45,7 @@ import ctypes
 import math
 
 from . import native
-from .directions import DIRECTIONS, DOWN, LEFT, RIGHT, UP, VECTORS
+from aj_vocab.directions import DIRECTIONS, DOWN, LEFT, RIGHT, UP, VECTORS
 
 #: Contacts handled within one substep before the UAV is stopped for the rest of it [-].
 MAX_CONTACTS = 32

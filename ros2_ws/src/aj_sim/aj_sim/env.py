@@ -10,63 +10,19 @@ import math
 
 import numpy as np
 
+from aj_vocab.directions import DIRECTIONS
+from aj_vocab.float32 import f32
+from aj_vocab.records import NO_COMMAND, Observation, StepInfo
+from aj_vocab.seeding import component_rng
+
 from .battery import Battery
 from .config import SimConfig
-from .directions import DIRECTIONS
 from .dynamics import Dynamics
-from .float32 import f32
-from .seeding import component_rng
 from .sensors import RangeSensor
 from .world import World, WorldError
 
-#: StepInfo.command at tick 0 (no command executed yet); same as StepEvent's 255.
-NO_COMMAND = 255
 #: Attempts at drawing a jittered start whose footprint is free before using the nominal start.
 JITTER_ATTEMPTS = 100
-
-
-@dataclass(frozen=True)
-class Observation:
-    """What the agent senses at a tick (paper Section IV.B; no absolute position).
-
-    ranges and battery are float32-rounded (they travel as float32 in LaserScan / StepEvent);
-    velocity and recharge are float64 (TwistStamped / Vector3Stamped).
-    """
-
-    ranges: tuple    # (up, right, down, left) from the body surface, capped at max_range [m]
-    velocity: tuple  # (vx, vy) in the map frame [m/s]
-    battery: float   # battery level; 100 when the battery model is off [%]
-    recharge: tuple  # (dx, dy) from the UAV centre to the recharge point [m]
-
-
-@dataclass(frozen=True)
-class StepInfo:
-    """The outcome of one command interval; mirrors aj_msgs/StepEvent field by field.
-
-    tick = k reports the transition from tick k-1 to tick k; tick 0 opens an episode (reward 0,
-    command NO_COMMAND). `sim_time` is the message's header stamp. Float fields are
-    float32-rounded like the message's (`f32`), so StepInfo -> StepEvent -> StepInfo is exact.
-    """
-
-    tick: int                  # command tick within the episode [-]
-    episode: int               # episode index, from 0 [-]
-    command: int               # direction executed over the interval; NO_COMMAND at tick 0 [-]
-    reward: float              # -10 bounce or battery at its lower bound, 0 goal, -1 else [-]
-    collision: bool            # at least one bounce during the interval [-]
-    collisions: int            # number of bounces during the interval [-]
-    impact_speed: float        # largest impact speed; NaN without collision [m/s]
-    impact_speeds: tuple       # |v| at each bounce, in order [m/s]
-    goal_reached: bool         # the centre entered the goal region (terminated) [-]
-    battery_depleted: bool     # the battery reached its lower bound during the interval [-]
-    battery: float             # battery level at tick k; 100 when the model is off [%]
-    recharging: bool           # battery on and the UAV inside the recharge zone at tick k [-]
-    done: bool                 # the episode ended at this tick (goal or step cap) [-]
-    truncated: bool            # the episode ended at the step cap, not at the goal [-]
-    sim_time: float = 0.0      # env clock at tick k, monotonic across episodes [s]
-    velocity_x: float = 0.0    # velocity along x at tick k (float32-rounded) [m/s]
-    velocity_y: float = 0.0    # velocity along y at tick k (float32-rounded) [m/s]
-    impact_normal_speeds: tuple = ()  # normal speed v_n at each bounce, as impact_speeds [m/s]
-    impact_walls: tuple = ()   # side of the UAV the wall was on at each bounce (UP..LEFT) [-]
 
 
 @dataclass
@@ -111,7 +67,7 @@ class UavEnv:
     """A point-mass UAV with four range sensors that must reach a goal region in a building.
 
     ## Action Space
-    `Discrete(4)`: 0 UP (+y), 1 RIGHT (+x), 2 DOWN (-y), 3 LEFT (-x) (aj_sim.directions). The
+    `Discrete(4)`: 0 UP (+y), 1 RIGHT (+x), 2 DOWN (-y), 3 LEFT (-x) (aj_vocab.directions). The
     force f = 0.25 N along the direction is held for the whole command interval T_i = 1 s
     (acceleration 0.5952 m/s^2; speed clamped at v_max = 3 m/s). Anything else is a ValueError.
 

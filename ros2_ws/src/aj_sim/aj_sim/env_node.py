@@ -1,6 +1,6 @@
 """The env node: a thin rclpy wrapper around `aj_sim.env.UavEnv`; it is the graph's clock.
 
-Topics (relative names; QoS in `aj_sim.node_qos`, message layout in `aj_sim.convert`):
+Topics (relative names; QoS in `aj_ros.node_qos`, message layout in `aj_sim.convert`):
   publishes `scan`, `velocity`, `battery`, `recharge`, `odom`, `/tf` (sensor rate), `step`
   (every tick; tick 0 opens each episode), `episode` (at each episode end), `world` (latched
   markers), `/clock` (sensor rate); subscribes `cmd` (aj_msgs/PrimitiveCommand).
@@ -45,12 +45,13 @@ from sensor_msgs.msg import BatteryState, LaserScan
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
-from aj_sim import convert, node_main, node_qos as qos
+from aj_ros import node_main, node_qos as qos
+from aj_ros.node_main import from_value_error, ParameterError, refused
+from aj_sim import convert
 from aj_sim.config import FIELD_RANGES, SimConfig, field_docs
-from aj_sim.directions import DIRECTIONS, name as direction_name
 from aj_sim.env import EpisodeTally, UavEnv
-from aj_sim.node_main import from_value_error, ParameterError, refused
 from aj_sim.world import load_world, world_physics
+from aj_vocab.directions import DIRECTIONS, name as direction_name
 
 MODES = ('lockstep', 'realtime')
 MAX_SEED = 2 ** 31 - 1
@@ -109,7 +110,7 @@ def _declare(node, name, default, description, limits):
 
 def declare_parameters(node) -> tuple:
     """Declare every parameter of the env node (the only place); return (NodeSettings,
-    SimConfig, World). Raises ParameterError (aj_sim.node_main) naming the parameter."""
+    SimConfig, World). Raises ParameterError (aj_ros.node_main) naming the parameter."""
     defaults = NodeSettings()
     settings = {f.name: _declare(node, f.name, getattr(defaults, f.name),
                                  *NODE_PARAMETERS[f.name])
@@ -400,7 +401,7 @@ class EnvNode(Node):
 
 def main(args=None):
     # EventsExecutor (measured faster here) spun with spin_once(); AJ_EXECUTOR=single switches
-    # to the single-threaded one (aj_sim.node_main).
+    # to the single-threaded one (aj_ros.node_main).
     node_main.run(EnvNode, args, name='env', executor='events')
 
 

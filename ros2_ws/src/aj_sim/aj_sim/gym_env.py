@@ -24,9 +24,10 @@ from gymnasium import spaces
 import numpy as np
 
 from .config import SimConfig
-from .directions import DIRECTIONS, VECTORS
-from .env import Observation, UavEnv
-from .float32 import f32
+from aj_vocab.directions import DIRECTIONS, VECTORS
+from aj_vocab.records import Observation
+from .env import UavEnv
+from aj_vocab.float32 import f32
 from .world import World, WorldError, load_world, world_dirs, world_path, world_physics
 
 #: The registered id.
@@ -117,7 +118,7 @@ class UavNavEnv(gymnasium.Env):
     step records (`info['step']`) also mark the cut episode as truncated.
 
     ## Action Space
-    `Discrete(4)`, the paper's order (aj_sim.directions): 0 UP (+y), 1 RIGHT (+x), 2 DOWN (-y),
+    `Discrete(4)`, the paper's order (aj_vocab.directions): 0 UP (+y), 1 RIGHT (+x), 2 DOWN (-y),
     3 LEFT (-x). The thrust f along the direction is held for one command interval T_i.
 
     ## Observation Space
@@ -139,7 +140,7 @@ class UavNavEnv(gymnasium.Env):
 
     ## Starting State
     At rest at the world's start, battery full; jittered only with `sim={'start_jitter': ...}`,
-    drawn from `component_rng(seed, 'env')` (aj_sim.seeding), seeded by `reset(seed=...)`,
+    drawn from `component_rng(seed, 'env')` (aj_vocab.seeding), seeded by `reset(seed=...)`,
     which also restarts the episode index and the clock (see `reset`). `self.np_random` is
     seeded as Gymnasium does but the task draws nothing from it.
 

@@ -12,7 +12,7 @@ aj_ranges, the same operations as `ranges`, then the same float32 rounding as `f
 import ctypes
 
 from . import native
-from .float32 import f32
+from aj_vocab.float32 import f32
 
 
 class RangeSensor:

@@ -1,12 +1,15 @@
-"""The cores never import rclpy (docs/ARCHITECTURE.md): each core module, imported
-alone in a fresh interpreter, leaves no ``rclpy`` in ``sys.modules``.
+"""The cores never import rclpy (docs/ARCHITECTURE.md): each core module, imported alone in a
+fresh interpreter, leaves no ``rclpy`` in ``sys.modules``.
 
-Node configuration that needs rclpy (QoS profiles: ``aj_sim.node_qos``; the entry point:
-``aj_sim.node_main``; message conversion beside the nodes) lives in modules of its own, which the
-cores do not import. The source tree's packages come first on the path, so this checks the code
-as it is, not an older install.
+Which modules are cores is decided by package and name, not by a hand-kept list: every module of
+the vocabulary package (aj_vocab), and every module of aj_sim, aj_judge and aj_agent except
+their ROS layer (the nodes ``*_node``, ``node_common``, the message conversion ``convert``).
+The node infrastructure (aj_ros) is the one place rclpy plumbing is shared. aj_bringup mixes the
+supervisor with pure code, so its pure modules are named below. The source tree's packages come
+first on the path, so this checks the code as it is, not an older install.
 """
 
+from fnmatch import fnmatch
 import importlib.util
 import os
 from pathlib import Path
@@ -16,18 +19,32 @@ import sys
 import pytest
 
 SRC = Path(__file__).resolve().parents[2]
-PACKAGES = ('aj_sim', 'aj_agent', 'aj_judge', 'aj_bringup')
+PACKAGES = ('aj_vocab', 'aj_ros', 'aj_sim', 'aj_agent', 'aj_judge', 'aj_bringup')
+#: Every module of these packages is a core (pure: no rclpy, no messages).
+PURE_PACKAGES = ('aj_vocab',)
+#: Every module of these packages is a core, except the ROS layer (ROS_MODULE).
+CORE_PACKAGES = ('aj_sim', 'aj_judge', 'aj_agent')
+#: The ROS layer of a core package, by module name.
+ROS_MODULE = ('convert', 'node_common', '*_node')
+#: aj_bringup's pure modules (the rest is the supervisor, recorder, replay and CLI).
+BRINGUP_CORES = ('aj_bringup.metrics', 'aj_bringup.presets', 'aj_bringup.batch',
+                 'aj_bringup.gym_demo')
 
-CORES = [
-    'aj_sim.world', 'aj_sim.config', 'aj_sim.dynamics', 'aj_sim.sensors', 'aj_sim.battery',
-    'aj_sim.env', 'aj_sim.directions', 'aj_sim.seeding', 'aj_sim.gym_env',
-    'aj_agent.sarsa', 'aj_agent.discretise', 'aj_agent.checks', 'aj_agent.options',
-    'aj_agent.configs', 'aj_agent.persistence', 'aj_agent.learner', 'aj_agent.random_agent',
-    'aj_agent.flat_agent', 'aj_agent.tactician', 'aj_agent.strategist', 'aj_agent.root',
-    'aj_agent.hierarchy', 'aj_agent.sync', 'aj_agent.tick', 'aj_agent.agent_config',
-    'aj_judge.judge', 'aj_judge.level', 'aj_judge.presets', 'aj_judge.gym_wrapper',
-    'aj_bringup.metrics', 'aj_bringup.presets', 'aj_bringup.batch', 'aj_bringup.gym_demo',
-]
+
+def package_modules(package: str) -> list:
+    """The package and each of its modules, as dotted names."""
+    folder = SRC / package / package
+    return [package] + sorted(f'{package}.{p.stem}' for p in folder.glob('*.py')
+                              if p.stem != '__init__')
+
+
+def is_ros_layer(module: str) -> bool:
+    return any(fnmatch(module.rsplit('.', 1)[-1], pattern) for pattern in ROS_MODULE)
+
+
+CORES = ([m for p in PURE_PACKAGES for m in package_modules(p)]
+         + [m for p in CORE_PACKAGES for m in package_modules(p) if not is_ros_layer(m)]
+         + list(BRINGUP_CORES))
 
 PROBE = '''
 import importlib, sys
@@ -52,8 +69,17 @@ def test_a_core_module_imports_no_rclpy(module):
     assert rclpy_modules_after_import(module) == [], f'{module} pulls in rclpy'
 
 
+def test_the_rule_finds_the_cores():
+    """The rule is not vacuous either way: it takes the known cores and leaves the nodes out."""
+    for module in ('aj_vocab.records', 'aj_sim.env', 'aj_judge.judge', 'aj_agent.tick'):
+        assert module in CORES
+    for module in ('aj_sim.env_node', 'aj_sim.convert', 'aj_judge.judge_node',
+                   'aj_agent.node_common', 'aj_agent.tactician_node'):
+        assert module not in CORES
+
+
 def test_the_probe_sees_rclpy_where_it_is_imported():
-    """The check is not vacuous: the QoS module (node configuration) does import rclpy."""
+    """The check is not vacuous: the QoS module (node infrastructure) does import rclpy."""
     assert importlib.util.find_spec('rclpy') is not None, \
         'rclpy is not installed here: activate the workspace (. ros2_ws/activate.sh)'
-    assert 'rclpy' in rclpy_modules_after_import('aj_sim.node_qos')
+    assert 'rclpy' in rclpy_modules_after_import('aj_ros.node_qos')

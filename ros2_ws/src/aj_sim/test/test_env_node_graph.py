@@ -22,11 +22,12 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy)
 
-from aj_sim import convert, node_qos as qos  # noqa: E402
+from aj_ros import node_qos as qos  # noqa: E402
+from aj_sim import convert  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
-from aj_sim.seeding import component_rng  # noqa: E402
 from aj_sim.world import load_world  # noqa: E402
+from aj_vocab.seeding import component_rng  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[4]
 EXE = REPO / 'ros2_ws' / 'install' / 'aj_sim' / 'lib' / 'aj_sim' / 'env'

@@ -4,9 +4,9 @@ import pytest
 
 from aj_sim.battery import Battery
 from aj_sim.config import SimConfig
-from aj_sim.directions import LEFT, RIGHT
 from aj_sim.env import UavEnv
 from aj_sim.world import load_world
+from aj_vocab.directions import LEFT, RIGHT
 
 
 

@@ -9,8 +9,8 @@ import aj_msgs  # noqa: E402,F401  (missing aj_msgs fails the module, never skip
 from aj_sim import convert  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
-from aj_sim.seeding import component_rng  # noqa: E402
 from aj_sim.world import load_world  # noqa: E402
+from aj_vocab.seeding import component_rng  # noqa: E402
 
 
 def test_step_info_round_trip_is_exact():

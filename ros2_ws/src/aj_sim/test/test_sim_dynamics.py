@@ -5,10 +5,10 @@ import math
 import pytest
 
 from aj_sim.config import SimConfig
-from aj_sim.directions import DOWN, LEFT, RIGHT, UP
 from aj_sim.dynamics import Dynamics
 from aj_sim.env import UavEnv
-from aj_sim.seeding import component_rng
+from aj_vocab.directions import DOWN, LEFT, RIGHT, UP
+from aj_vocab.seeding import component_rng
 
 
 A = 0.25 / 0.42  # 0.595238... m/s^2

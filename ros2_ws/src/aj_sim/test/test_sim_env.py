@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from aj_sim.config import SimConfig
-from aj_sim.directions import DOWN, LEFT, RIGHT, UP
-from aj_sim.env import NO_COMMAND, Observation, StepInfo, UavEnv
-from aj_sim.seeding import component_rng
+from aj_sim.env import UavEnv
 from aj_sim.world import load_world
+from aj_vocab.directions import DOWN, LEFT, RIGHT, UP
+from aj_vocab.records import NO_COMMAND, Observation, StepInfo
+from aj_vocab.seeding import component_rng
 
 
 A = 0.25 / 0.42

@@ -12,8 +12,9 @@ import numpy as np
 
 from aj_sim.battery import Battery
 from aj_sim.config import SimConfig
-from aj_sim.env import UavEnv, f32
+from aj_sim.env import UavEnv
 from aj_sim.world import load_world
+from aj_vocab.float32 import f32
 
 
 def bits(value) -> bytes:

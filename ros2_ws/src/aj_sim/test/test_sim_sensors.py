@@ -3,10 +3,10 @@
 import pytest
 
 from aj_sim.config import SimConfig
-from aj_sim.directions import RIGHT
 from aj_sim.env import UavEnv
 from aj_sim.sensors import RangeSensor
 from aj_sim.world import load_world
+from aj_vocab.directions import RIGHT
 
 
 

@@ -1,7 +1,7 @@
 """QoS of the graph's topics, chosen on purpose and named in one place, and the one way every
 node creates its publishers and subscriptions (:func:`publisher`, :func:`subscription`).
 
-Node configuration, not core: it imports rclpy, which the cores of aj_sim never do. The
+Node infrastructure (package aj_ros), not core: it imports rclpy, which no core imports. The
 contract (docs/faults-and-qos.md, "QoS contract"): our publishers offer what late joiners and
 lockstep need; our subscriptions ask for no more than an ordinary ROS publisher gives, so any
 node can take a role of ours.
@@ -30,7 +30,7 @@ Subscriptions (all volatile: a volatile publisher matches them):
 Incompatible QoS: :func:`publisher` and :func:`subscription` register the incompatible-QoS
 event of each endpoint; it logs one error line naming the topic, the peer nodes whose profile
 cannot match (looked up by topic, as the event does not name them) and the policy. The events
-fire under both executors of `aj_sim.node_main`.
+fire under both executors of `aj_ros.node_main`.
 """
 
 from __future__ import annotations

@@ -27,8 +27,8 @@ signal only ends the spin loop, and the node is destroyed and the context shut d
 rclpy's handler shuts the context down under a running executor instead, which now and then
 made ``take_message`` raise a RuntimeError (a traceback and exit status 1 after a good run).
 
-This module lives in aj_sim because every node package depends on aj_sim (aj_judge must not
-depend on aj_agent); the cores never import it (it imports rclpy).
+Node infrastructure (package aj_ros), shared by the nodes of aj_sim, aj_judge, aj_agent and
+aj_bringup; the cores never import it (it imports rclpy).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""aj_sim.node_main.run: the executor each node asks for, and a stop signal that only ends the
+"""aj_ros.node_main.run: the executor each node asks for, and a stop signal that only ends the
 spin loop (the context is shut down after it, never under a running executor).
 
 Each case runs a tiny node through ``node_main.run`` in a fresh Python process (``run`` installs
@@ -21,7 +21,7 @@ SCRIPT = textwrap.dedent('''
     import os, signal, sys, time
     import rclpy
     from rclpy.node import Node
-    from aj_sim import node_main
+    from aj_ros import node_main
 
     SIGNAL = getattr(signal, sys.argv[1])
 
@@ -92,7 +92,7 @@ def test_aj_executor_single_switches_every_node_back(tmp_path):
 
 
 def test_an_unknown_executor_is_refused():
-    from aj_sim import node_main
+    from aj_ros import node_main
     with pytest.raises(ValueError, match='executor: must be one of events, single'):
         node_main.make_executor('multi')
 
@@ -109,7 +109,7 @@ def test_the_judge_asks_for_the_single_threaded_executor():
 STUCK = textwrap.dedent('''
     import os, signal, sys, time
     from rclpy.node import Node
-    from aj_sim import node_main
+    from aj_ros import node_main
     node_main.SHUTDOWN_GRACE = float(sys.argv[1])
 
     class Stuck(Node):

@@ -13,7 +13,7 @@ def f32(x: float) -> float:
     and the node graph sees exactly what the batch runner sees.
 
     Same value as float(numpy.float32(x)) (both are the C double -> float conversion, round to
-    nearest even), in a third of the time: it runs about ten times per command interval."""
+    nearest even), without numpy's overhead on a scalar."""
     try:
         return _FLOAT32.unpack(_FLOAT32.pack(x))[0]
     except OverflowError:  # beyond the float32 range, where numpy gives +-inf

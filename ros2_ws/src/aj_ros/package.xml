@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypelevel="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>aj_ros</name>
+  <version>0.1.0</version>
+  <description>The node infrastructure every actor-judge node shares: the entry point and executors, parameter declaration with one-line refusals, every QoS profile.</description>
+  <maintainer email="maintainers@actor-judge.invalid">Actor-Judge developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
