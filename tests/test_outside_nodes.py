@@ -204,6 +204,7 @@ def test_our_tactician_acts_on_best_effort_sensors_of_an_outside_driver(tmp_path
     from aj_agent.configs import StrategistConfig, TacticianConfig
     from aj_agent.tactician import Tactician
     from aj_msgs.msg import OptionChoice, PrimitiveCommand, StepEvent
+    from aj_ros import record_msgs
     from aj_sim import convert
     from aj_vocab.records import Observation
     from aj_vocab.seeding import component_rng
@@ -241,13 +242,13 @@ def test_our_tactician_acts_on_best_effort_sensors_of_an_outside_driver(tmp_path
                 f'{len(statuses)} statuses, {len(proposals)} proposals\n'
                 + tactician.log()[-3000:])
             sim_ns += 100_000_000   # 0.1 s of sim time per round
-            pubs['scan'].publish(convert.scan_msg(ranges, sim_ns, 20.0))
-            pubs['velocity'].publish(convert.velocity_msg(velocity, sim_ns))
-            pubs['recharge'].publish(convert.recharge_msg(recharge, sim_ns))
+            pubs['scan'].publish(record_msgs.scan_msg(ranges, sim_ns, 20.0))
+            pubs['velocity'].publish(record_msgs.velocity_msg(velocity, sim_ns))
+            pubs['recharge'].publish(record_msgs.recharge_msg(recharge, sim_ns))
             clock.publish(convert.clock_msg(sim_ns))
             if sim_ns % 1_000_000_000 == 0:
                 step = StepEvent(tick=tick, episode=0, command=255, battery=100.0)
-                step.header.stamp = convert.time_msg(sim_ns)
+                step.header.stamp = record_msgs.time_msg(sim_ns)
                 step_pub.publish(step)
                 tick += 1
             probe.executor.spin_once(timeout_sec=0.02)

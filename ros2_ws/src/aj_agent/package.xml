@@ -11,11 +11,11 @@
   <exec_depend>aj_msgs</exec_depend>
   <exec_depend>aj_vocab</exec_depend>
   <exec_depend>aj_ros</exec_depend>
-  <exec_depend>aj_sim</exec_depend>
-  <exec_depend>aj_judge</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <test_depend>aj_sim</test_depend>
+  <test_depend>aj_judge</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -3,12 +3,17 @@
 <package format="3">
   <name>aj_ros</name>
   <version>0.1.0</version>
-  <description>The node infrastructure every actor-judge node shares: the entry point and executors, parameter declaration with one-line refusals, every QoS profile.</description>
+  <description>The node infrastructure every actor-judge node shares: the entry point and executors, parameter declaration with one-line refusals, every QoS profile, and the messages of the shared records.</description>
   <maintainer email="maintainers@actor-judge.invalid">Actor-Judge developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>aj_msgs</exec_depend>
+  <exec_depend>aj_vocab</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

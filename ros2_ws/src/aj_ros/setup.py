@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Actor-Judge developers',
     maintainer_email='maintainers@actor-judge.invalid',
-    description='The node infrastructure every actor-judge node shares: entry point, parameters, executors, QoS.',
+    description='The node infrastructure every actor-judge node shares: entry point, parameters, executors, QoS, record messages.',
     license='Apache-2.0',
     tests_require=['pytest'],
 )

@@ -28,11 +28,11 @@ recharge direction  the dominant axis of the recharge vector: UP, RIGHT, DOWN, L
 =================== ====================================================================
 
 Every bin is closed below and open above: a reading equal to a threshold falls in the upper
-bin (``bisect_right``). A discretiser maps an observation (duck-typed ``aj_vocab.records.Observation``:
-``ranges`` (up, right, down, left) [m], ``velocity`` (vx, vy) [m/s], ``battery`` [%],
-``recharge`` (dx, dy) [m]) to ``(index, key)``: the index addresses a Q-table row, the key is the
-string a judge keys its probabilities on (e.g. ``'X,F,F,C|0,+'``). Plain Python for speed (four
-numbers per call); no numpy, no rclpy.
+bin (``bisect_right``). A discretiser maps an observation (duck-typed
+``aj_vocab.records.Observation``: ``ranges`` (up, right, down, left) [m], ``velocity`` (vx, vy)
+[m/s], ``battery`` [%], ``recharge`` (dx, dy) [m]) to ``(index, key)``: the index addresses a
+Q-table row, the key is the string a judge keys its probabilities on (e.g. ``'X,F,F,C|0,+'``).
+Plain Python for speed (four numbers per call); no numpy, no rclpy.
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ from rclpy.node import Node
 from aj_agent import convert
 from aj_agent.agent_config import evaluation_overrides
 from aj_agent.sarsa import SarsaConfig
-from aj_ros import node_main, node_qos as qos
+from aj_ros import node_main, node_qos as qos, record_msgs
 from aj_ros.node_main import from_value_error, ParameterError, refused
 
 MODES = ('lockstep', 'realtime')
@@ -215,24 +215,24 @@ class AgentNode(Node):
 
     # -- callbacks --------------------------------------------------------------------------
     def _on_scan(self, msg) -> None:
-        self._emit(self.driver.on_sensor('scan', convert.stamp_ns(msg.header.stamp),
-                                         convert.ranges_from_scan(msg)))
+        self._emit(self.driver.on_sensor('scan', record_msgs.stamp_ns(msg.header.stamp),
+                                         record_msgs.ranges_from_scan(msg)))
 
     def _on_velocity(self, msg) -> None:
-        self._emit(self.driver.on_sensor('velocity', convert.stamp_ns(msg.header.stamp),
-                                         convert.velocity_from_msg(msg)))
+        self._emit(self.driver.on_sensor('velocity', record_msgs.stamp_ns(msg.header.stamp),
+                                         record_msgs.velocity_from_msg(msg)))
 
     def _on_recharge(self, msg) -> None:
-        self._emit(self.driver.on_sensor('recharge', convert.stamp_ns(msg.header.stamp),
-                                         convert.recharge_from_msg(msg)))
+        self._emit(self.driver.on_sensor('recharge', record_msgs.stamp_ns(msg.header.stamp),
+                                         record_msgs.recharge_from_msg(msg)))
 
     def _on_step(self, msg) -> None:
-        self._emit(self.driver.on_step(convert.stamp_ns(msg.header.stamp),
-                                       convert.step_info(msg)))
+        self._emit(self.driver.on_step(record_msgs.stamp_ns(msg.header.stamp),
+                                       record_msgs.step_info(msg)))
 
     def _on_verdict(self, msg) -> None:
         try:
-            verdict = convert.verdict_from_msg(msg)
+            verdict = record_msgs.verdict_from_msg(msg)
         except ValueError as exc:
             self.get_logger().warning(f'verdict dropped: {exc}')
             return
@@ -243,13 +243,13 @@ class AgentNode(Node):
 
     def _emit(self, outs) -> None:
         for out in outs:
-            stamp = convert.time_msg(out.stamp)
+            stamp = record_msgs.time_msg(out.stamp)
             if out.kind == 'status':
                 self._pub_status.publish(convert.termination_to_msg(out.payload, out.stamp))
             elif self.proposal_kind == 'command':
-                self._pub_proposed.publish(convert.command_from_proposal(out.payload, stamp))
+                self._pub_proposed.publish(record_msgs.command_from_proposal(out.payload, stamp))
             else:
-                self._pub_proposed.publish(convert.option_from_proposal(
+                self._pub_proposed.publish(record_msgs.option_from_proposal(
                     out.payload, self.option_level, stamp))
         while self.driver.warnings:
             self.get_logger().warning(self.driver.warnings.pop(0))

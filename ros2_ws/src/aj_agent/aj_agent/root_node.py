@@ -34,9 +34,10 @@ class RootNode(AgentNode):
 
     def subscribe_inputs(self, option_type) -> None:
         from aj_agent import convert
+        from aj_ros import record_msgs
 
         def on_status(msg):
-            self._emit(self.driver.on_status(convert.stamp_ns(msg.header.stamp),
+            self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
                                              convert.termination_from_msg(msg)))
         self.subscribe(option_type, 'strategist/status', on_status)
 

@@ -45,9 +45,10 @@ class StrategistNode(AgentNode):
 
     def subscribe_inputs(self, option_type) -> None:
         from aj_agent import convert
+        from aj_ros import record_msgs
 
         def on_status(msg):
-            self._emit(self.driver.on_status(convert.stamp_ns(msg.header.stamp),
+            self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
                                              convert.termination_from_msg(msg)))
 
         def on_root_option(msg):

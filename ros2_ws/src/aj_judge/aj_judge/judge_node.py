@@ -38,13 +38,12 @@ from rclpy.parameter import Parameter
 from rcl_interfaces.msg import SetParametersResult
 from std_srvs.srv import SetBool
 
-from aj_judge import convert
 from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
 from aj_judge.level import (BACKUPS, LEVEL_DEFAULTS, LEVELS, STATES, UNSAFE_EVENTS,
                             UNSAFE_SPEED_MAX, LevelJudge)
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
-from aj_ros import node_main, node_qos as qos
+from aj_ros import node_main, node_qos as qos, record_msgs
 from aj_ros.node_main import from_value_error, ParameterError, refused
 
 #: Proposals held while their step events are outstanding; beyond this the oldest is dropped.
@@ -68,7 +67,7 @@ class JudgeNode(Node):
         except (ValueError, TypeError) as exc:   # validate() and LevelJudge: 'name: reason'
             raise refused(self, from_value_error(exc)) from None
         self._level = self._level_judge.level
-        self._msg_type = convert.message_type(self._level)
+        self._msg_type = record_msgs.message_type(self._level)
         self._pending = deque()   # (message, proposal or None) in arrival order
         self._stepped = None      # (episode, tick) of the newest step event processed
         self.rejected = 0         # malformed or out-of-order proposals dropped
@@ -227,7 +226,7 @@ class JudgeNode(Node):
         if key[2]:
             self._pending.append((msg, None))  # not a choice: forwarded as is, in order
         else:
-            self._pending.append((msg, convert.proposal_from_msg(msg)))
+            self._pending.append((msg, record_msgs.proposal_from_msg(msg)))
         if len(self._pending) > MAX_PENDING:
             dropped, _ = self._pending.popleft()
             self.rejected += 1
@@ -247,7 +246,7 @@ class JudgeNode(Node):
     def _release(self) -> None:
         while self._pending:
             msg, proposal = self._pending[0]
-            probe = proposal or convert.proposal_from_option(msg)
+            probe = proposal or record_msgs.proposal_from_option(msg)
             if not self._ready(probe):
                 return
             self._pending.popleft()
@@ -268,8 +267,8 @@ class JudgeNode(Node):
         self.decided += 1
         # Verdict first: the actor holds it before the env steps on with the output.
         self._publish(self._key(msg), [
-            (self._verdict_pub, convert.verdict_to_msg(verdict, stamp=msg.header.stamp)),
-            (self._output_pub, convert.judged_output(msg, verdict))])
+            (self._verdict_pub, record_msgs.verdict_to_msg(verdict, stamp=msg.header.stamp)),
+            (self._output_pub, record_msgs.judged_output(msg, verdict))])
 
 
 def main(args=None):

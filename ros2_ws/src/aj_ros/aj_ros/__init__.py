@@ -1,3 +1,4 @@
 """The ROS node infrastructure every node package shares: the entry point, parameter
-declaration and one-line refusals, executors (`node_main`) and every QoS profile (`node_qos`).
-Imports rclpy; no core module imports it."""
+declaration and one-line refusals, executors (`node_main`), every QoS profile (`node_qos`) and
+the messages of the shared records (`record_msgs`). Imports rclpy and messages; no core module
+imports it."""

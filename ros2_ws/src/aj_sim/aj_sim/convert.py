@@ -1,108 +1,43 @@
-"""Core records <-> messages for the env node and its consumers (beside the node; the core never
-imports messages).
+"""The env node's own messages (beside the node; the core never imports messages). The
+messages of the shared records (`step`, `scan`, `velocity`, `recharge`, time stamps) are
+converted by aj_ros.record_msgs, which every node shares.
 
 Conventions (REP-103, REP-117):
-- `scan` (sensor_msgs/LaserScan, frame `base_link`, whose axes are the map's: the UAV does not
-  rotate): 4 beams, angle_min 0, angle_increment pi/2, beam order +x, +y, -x, -y (right, up,
-  left, down); the core's `Observation.ranges` order is (up, right, down, left). Ranges are
-  measured from the body surface (0 at contact, so range_min = 0) and capped at range_max =
-  max_range (a capped beam reads exactly range_max: "nothing nearer", never +Inf).
-- `velocity` (TwistStamped, frame `map`): linear.x, linear.y [m/s].
 - `battery` (BatteryState, frame `base_link`): percentage in 0..1; power_supply_status CHARGING
   inside the recharge zone, DISCHARGING outside, FULL when the battery model is off. Agents take
   the exact level [%] from StepEvent.battery (float32, equal to the core's value).
-- `recharge` (Vector3Stamped, frame `map`): (dx, dy, 0) from the UAV to the recharge point [m].
 - `odom` (Odometry, frame `map`, child `base_link`): ground truth for viewers and tests.
 - `/tf` (tf2_msgs/TFMessage): the same pose as the transform map -> base_link, for viewers.
-- `step` (aj_msgs/StepEvent) mirrors `aj_vocab.records.StepInfo`; `episode` (EpisodeSummary) mirrors
-  `aj_sim.env.EpisodeTally`.
+- `episode` (EpisodeSummary) mirrors `aj_sim.env.EpisodeTally`; `/clock`; `cmd`
+  (PrimitiveCommand) as the env reads it; `world` (MarkerArray) for viewers.
 Every message of tick k is stamped with the sim time of tick k; the sensor messages of tick k
 are published before its step event, so a consumer pairs them by stamp.
 """
 
 import math
 
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import TransformStamped, TwistStamped, Vector3Stamped
+from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import BatteryState, LaserScan
+from sensor_msgs.msg import BatteryState
 from std_msgs.msg import ColorRGBA
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
-from aj_msgs.msg import EpisodeSummary, PrimitiveCommand, StepEvent
+from aj_msgs.msg import EpisodeSummary, PrimitiveCommand
+from aj_ros.record_msgs import BODY_FRAME, MAP_FRAME, time_msg
 from aj_sim.env import EpisodeTally
-from aj_vocab.records import Observation, StepInfo
 
-MAP_FRAME = 'map'
-BODY_FRAME = 'base_link'
-#: LaserScan beam i <- Observation.ranges[SCAN_ORDER[i]]: right, up, left, down.
-SCAN_ORDER = (1, 0, 3, 2)
-#: Observation.ranges[j] <- LaserScan beam OBS_ORDER[j]: up, right, down, left.
-OBS_ORDER = (1, 0, 3, 2)
 #: Height of the wall markers [m] (the world is 2-D; only for viewers).
 WALL_HEIGHT = 2.5
 
 
-# Time -------------------------------------------------------------------------------------------
-def time_msg(ns: int) -> Time:
-    """builtin_interfaces/Time from integer nanoseconds."""
-    sec, nanosec = divmod(int(ns), 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
-
-
-def stamp_ns(stamp: Time) -> int:
-    """Integer nanoseconds of a builtin_interfaces/Time."""
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
+# Clock ------------------------------------------------------------------------------------------
 def clock_msg(ns: int) -> Clock:
     return Clock(clock=time_msg(ns))
 
 
-# Step events ------------------------------------------------------------------------------------
-def step_event(step: StepInfo, ns: int = None) -> StepEvent:
-    """StepEvent from a StepInfo; stamp from `ns`, else from step.sim_time."""
-    msg = StepEvent()
-    msg.header.stamp = time_msg(round(step.sim_time * 1e9) if ns is None else ns)
-    msg.header.frame_id = MAP_FRAME
-    msg.tick = step.tick
-    msg.episode = step.episode
-    msg.command = step.command
-    msg.reward = step.reward
-    msg.collision = step.collision
-    msg.collisions = step.collisions
-    msg.impact_speed = step.impact_speed
-    msg.impact_speeds = list(step.impact_speeds)
-    msg.impact_normal_speeds = list(step.impact_normal_speeds)
-    msg.impact_walls = list(step.impact_walls)
-    msg.goal_reached = step.goal_reached
-    msg.battery_depleted = step.battery_depleted
-    msg.battery = step.battery
-    msg.recharging = step.recharging
-    msg.done = step.done
-    msg.truncated = step.truncated
-    msg.velocity_x = step.velocity_x
-    msg.velocity_y = step.velocity_y
-    return msg
-
-
-def step_info(msg: StepEvent) -> StepInfo:
-    """StepInfo from a StepEvent (exact: the core's float fields are float32 already)."""
-    return StepInfo(
-        tick=int(msg.tick), episode=int(msg.episode), command=int(msg.command),
-        reward=float(msg.reward), collision=bool(msg.collision), collisions=int(msg.collisions),
-        impact_speed=float(msg.impact_speed),
-        impact_speeds=tuple(float(v) for v in msg.impact_speeds),
-        impact_normal_speeds=tuple(float(v) for v in msg.impact_normal_speeds),
-        impact_walls=tuple(int(w) for w in msg.impact_walls),
-        goal_reached=bool(msg.goal_reached), battery_depleted=bool(msg.battery_depleted),
-        battery=float(msg.battery), recharging=bool(msg.recharging), done=bool(msg.done),
-        truncated=bool(msg.truncated), sim_time=stamp_ns(msg.header.stamp) / 1e9,
-        velocity_x=float(msg.velocity_x), velocity_y=float(msg.velocity_y))
-
-
+# Episodes and commands ------------------------------------------------------------------------
 def episode_summary(tally: EpisodeTally, ns: int) -> EpisodeSummary:
     msg = EpisodeSummary()
     msg.header.stamp = time_msg(ns)
@@ -135,43 +70,7 @@ def command_msg(direction: int, episode: int, tick: int, ns: int = 0) -> Primiti
     return msg
 
 
-# Sensors ----------------------------------------------------------------------------------------
-def scan_msg(ranges, ns: int, max_range: float, scan_time: float = 0.0) -> LaserScan:
-    """LaserScan from Observation.ranges (up, right, down, left)."""
-    msg = LaserScan()
-    msg.header.stamp = time_msg(ns)
-    msg.header.frame_id = BODY_FRAME
-    msg.angle_min = 0.0
-    msg.angle_increment = math.pi / 2
-    msg.angle_max = 3 * math.pi / 2
-    msg.time_increment = 0.0
-    msg.scan_time = float(scan_time)
-    msg.range_min = 0.0
-    msg.range_max = float(max_range)
-    msg.ranges = [float(ranges[j]) for j in SCAN_ORDER]
-    return msg
-
-
-def ranges_from_scan(msg: LaserScan) -> tuple:
-    """Observation.ranges order (up, right, down, left) from a 4-beam LaserScan."""
-    if len(msg.ranges) != 4:
-        raise ValueError(f'expected a 4-beam scan, got {len(msg.ranges)} beams')
-    return tuple(float(msg.ranges[i]) for i in OBS_ORDER)
-
-
-def velocity_msg(velocity, ns: int) -> TwistStamped:
-    msg = TwistStamped()
-    msg.header.stamp = time_msg(ns)
-    msg.header.frame_id = MAP_FRAME
-    msg.twist.linear.x = float(velocity[0])
-    msg.twist.linear.y = float(velocity[1])
-    return msg
-
-
-def velocity_from_msg(msg: TwistStamped) -> tuple:
-    return (msg.twist.linear.x, msg.twist.linear.y)
-
-
+# Battery and pose -------------------------------------------------------------------------------
 def battery_msg(level: float, enabled: bool, recharging: bool, ns: int) -> BatteryState:
     msg = BatteryState()
     msg.header.stamp = time_msg(ns)
@@ -189,15 +88,6 @@ def battery_msg(level: float, enabled: bool, recharging: bool, ns: int) -> Batte
     msg.power_supply_health = BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN
     msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN
     msg.present = True
-    return msg
-
-
-def recharge_msg(vector, ns: int) -> Vector3Stamped:
-    msg = Vector3Stamped()
-    msg.header.stamp = time_msg(ns)
-    msg.header.frame_id = MAP_FRAME
-    msg.vector.x = float(vector[0])
-    msg.vector.y = float(vector[1])
     return msg
 
 
@@ -225,13 +115,6 @@ def tf_msg(position, ns: int) -> TFMessage:
     t.transform.translation.y = float(position[1])
     t.transform.rotation.w = 1.0
     return TFMessage(transforms=[t])
-
-
-def observation(scan: LaserScan, velocity: TwistStamped, recharge: Vector3Stamped,
-                battery: float) -> Observation:
-    """The core's Observation from the tick's messages; `battery` [%] from StepEvent.battery."""
-    return Observation(ranges=ranges_from_scan(scan), velocity=velocity_from_msg(velocity),
-                       battery=float(battery), recharge=(recharge.vector.x, recharge.vector.y))
 
 
 # World markers ----------------------------------------------------------------------------------

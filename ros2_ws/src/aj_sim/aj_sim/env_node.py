@@ -1,6 +1,7 @@
 """The env node: a thin rclpy wrapper around `aj_sim.env.UavEnv`; it is the graph's clock.
 
-Topics (relative names; QoS in `aj_ros.node_qos`, message layout in `aj_sim.convert`):
+Topics (relative names; QoS in `aj_ros.node_qos`, message layout in `aj_ros.record_msgs`
+and `aj_sim.convert`):
   publishes `scan`, `velocity`, `battery`, `recharge`, `odom`, `/tf` (sensor rate), `step`
   (every tick; tick 0 opens each episode), `episode` (at each episode end), `world` (latched
   markers), `/clock` (sensor rate); subscribes `cmd` (aj_msgs/PrimitiveCommand).
@@ -45,7 +46,7 @@ from sensor_msgs.msg import BatteryState, LaserScan
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
-from aj_ros import node_main, node_qos as qos
+from aj_ros import node_main, node_qos as qos, record_msgs
 from aj_ros.node_main import from_value_error, ParameterError, refused
 from aj_sim import convert
 from aj_sim.config import FIELD_RANGES, SimConfig, field_docs
@@ -247,7 +248,7 @@ class EnvNode(Node):
         (or the end) when the episode is done."""
         ns = self.env.sim_time_ns
         self._publish_sensors(ns)
-        self._pub_step.publish(convert.step_event(step, ns))
+        self._pub_step.publish(record_msgs.step_event(step, ns))
         self._tally.add(step)
         self.ticks += 1
         self._wait_since = time.monotonic()
@@ -279,12 +280,12 @@ class EnvNode(Node):
     def _publish_sensors(self, ns: int) -> None:
         env = self.env
         obs = env.sense()
-        self._pub_scan.publish(convert.scan_msg(obs.ranges, ns, self.config.max_range,
+        self._pub_scan.publish(record_msgs.scan_msg(obs.ranges, ns, self.config.max_range,
                                                 self._scan_time))
-        self._pub_velocity.publish(convert.velocity_msg(obs.velocity, ns))
+        self._pub_velocity.publish(record_msgs.velocity_msg(obs.velocity, ns))
         self._pub_battery.publish(convert.battery_msg(obs.battery, self.config.battery,
                                                       env.recharging, ns))
-        self._pub_recharge.publish(convert.recharge_msg(obs.recharge, ns))
+        self._pub_recharge.publish(record_msgs.recharge_msg(obs.recharge, ns))
         self._pub_odom.publish(convert.odometry_msg(env.position, obs.velocity, ns))
         self._pub_tf.publish(convert.tf_msg(env.position, ns))
         self._pub_clock.publish(convert.clock_msg(ns))
@@ -357,7 +358,7 @@ class EnvNode(Node):
                 f'({"no command yet" if self._last_cmd is None else "first retry"}): '
                 f'publishing the tick again')
             self._publish_sensors(env.sim_time_ns)
-            self._pub_step.publish(convert.step_event(env.last_step, env.sim_time_ns))
+            self._pub_step.publish(record_msgs.step_event(env.last_step, env.sim_time_ns))
             self._retried = True
             if self._last_cmd is None:
                 self._wait_since = time.monotonic()

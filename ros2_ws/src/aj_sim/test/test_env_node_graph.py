@@ -22,7 +22,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy)
 
-from aj_ros import node_qos as qos  # noqa: E402
+from aj_ros import node_qos as qos, record_msgs  # noqa: E402
 from aj_sim import convert  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
@@ -202,11 +202,11 @@ def test_lockstep_topics_match_the_core(tmp_path, driver):
     scans = {}
     for topic in ('scan', 'velocity', 'odom', 'recharge', 'battery'):
         for msg in driver.got[topic]:
-            scans.setdefault((topic, convert.stamp_ns(msg.header.stamp)), []).append(msg)
+            scans.setdefault((topic, record_msgs.stamp_ns(msg.header.stamp)), []).append(msg)
     for msg, (step, obs, position, ns) in zip(steps, expected):
-        got = convert.step_info(msg)
+        got = record_msgs.step_info(msg)
         assert msg.header.frame_id == 'map'
-        assert convert.stamp_ns(msg.header.stamp) == ns
+        assert record_msgs.stamp_ns(msg.header.stamp) == ns
         assert got.sim_time == pytest.approx(step.sim_time, abs=1e-9)
         for field in ('tick', 'episode', 'command', 'reward', 'collisions', 'impact_speeds',
                       'goal_reached', 'battery_depleted', 'battery', 'done', 'truncated'):
@@ -215,12 +215,13 @@ def test_lockstep_topics_match_the_core(tmp_path, driver):
                                                          and math.isnan(step.impact_speed))
         # The last tick of an episode and tick 0 of the next share a stamp: both readings come.
         (scan,) = [m for m in scans[('scan', ns)]
-                   if convert.ranges_from_scan(m) == obs.ranges] or [None]
+                   if record_msgs.ranges_from_scan(m) == obs.ranges] or [None]
         assert scan is not None, f'no scan with the core ranges at {ns} ns'
         (odom,) = [m for m in scans[('odom', ns)]
                    if (m.pose.pose.position.x, m.pose.pose.position.y) == position][:1]
         assert (odom.twist.twist.linear.x, odom.twist.twist.linear.y) == obs.velocity
-        assert any(convert.velocity_from_msg(m) == obs.velocity for m in scans[('velocity', ns)])
+        assert any(record_msgs.velocity_from_msg(m) == obs.velocity
+                   for m in scans[('velocity', ns)])
         assert any((m.vector.x, m.vector.y) == obs.recharge for m in scans[('recharge', ns)])
 
     scan = driver.got['scan'][0]
@@ -237,19 +238,19 @@ def test_lockstep_topics_match_the_core(tmp_path, driver):
     bat = driver.got['battery'][0]
     assert bat.percentage == pytest.approx(1.0) and bat.header.frame_id == 'base_link'
 
-    clock = [convert.stamp_ns(m.clock) for m in driver.got['clock']]
+    clock = [record_msgs.stamp_ns(m.clock) for m in driver.got['clock']]
     assert clock == sorted(clock), 'sim time is monotonic, across episodes too'
     assert clock[-1] == expected[-1][3]
     # /clock at the sensor rate (10 Hz sim): ~10 per interval, not 100 (one per substep).
     intervals = EPISODES * MAX_STEPS
     assert 5 * intervals <= len(clock) <= 12 * intervals + 10
-    stamps = [convert.stamp_ns(m.header.stamp) for m in driver.got['scan']]
+    stamps = [record_msgs.stamp_ns(m.header.stamp) for m in driver.got['scan']]
     assert stamps == sorted(stamps)
 
     summaries = driver.got['episode']
     assert [s.episode for s in summaries] == list(range(EPISODES))
     for s in summaries:
-        ticks = [convert.step_info(m) for m in steps if m.episode == s.episode and m.tick > 0]
+        ticks = [record_msgs.step_info(m) for m in steps if m.episode == s.episode and m.tick > 0]
         assert s.steps == MAX_STEPS and not s.reached_goal
         assert s.episode_return == pytest.approx(sum(t.reward for t in ticks))
         assert s.collisions == sum(t.collisions for t in ticks)
@@ -257,7 +258,7 @@ def test_lockstep_topics_match_the_core(tmp_path, driver):
         assert s.header.frame_id == 'map'
     # Episode 1 starts where episode 0 ended.
     first_of_1 = [m for m in steps if m.episode == 1 and m.tick == 0][0]
-    assert convert.stamp_ns(first_of_1.header.stamp) == MAX_STEPS * 1_000_000_000
+    assert record_msgs.stamp_ns(first_of_1.header.stamp) == MAX_STEPS * 1_000_000_000
 
     markers = driver.got['world'][0].markers
     ns_counts = {}
@@ -303,7 +304,7 @@ def test_realtime_runs_without_waiting(tmp_path, driver):
     finally:
         stop(proc)
     # Rate over the last 2 s (the first second lets this process drain its backlog).
-    late = [(t, convert.stamp_ns(m.clock) * 1e-9) for t, m in received if t > t_end - 2.0]
+    late = [(t, record_msgs.stamp_ns(m.clock) * 1e-9) for t, m in received if t > t_end - 2.0]
     rate = (late[-1][1] - late[0][1]) / (late[-1][0] - late[0][0])
     assert 0.7 * rtf <= rate <= 1.3 * rtf
     vx = [m.twist.linear.x for m in driver.got['velocity']]

@@ -1,4 +1,5 @@
-"""Message conversion (aj_sim.convert): built directly, no running ROS."""
+"""The env's messages (aj_sim.convert, and the shared records' aj_ros.record_msgs for what the
+env core reports): built directly, no running ROS."""
 
 import math
 
@@ -6,6 +7,7 @@ import pytest
 
 import aj_msgs  # noqa: E402,F401  (missing aj_msgs fails the module, never skips it)
 
+from aj_ros import record_msgs  # noqa: E402
 from aj_sim import convert  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
@@ -21,7 +23,7 @@ def test_step_info_round_trip_is_exact():
     for _ in range(300):
         _, _, _, _, info = env.step(int(rng.integers(4)))
         step = info['step']
-        back = convert.step_info(convert.step_event(step, env.sim_time_ns))
+        back = record_msgs.step_info(record_msgs.step_event(step, env.sim_time_ns))
         if step.collision:
             seen_collision = True
             assert back == step
@@ -38,17 +40,17 @@ def test_observation_round_trip_and_beam_order():
     for _ in range(5):
         obs, *_ = env.step(1)
     ns = env.sim_time_ns
-    scan = convert.scan_msg(obs.ranges, ns, 20.0, 0.1)
+    scan = record_msgs.scan_msg(obs.ranges, ns, 20.0, 0.1)
     up, right, down, left = obs.ranges
     assert list(scan.ranges) == [pytest.approx(v) for v in (right, up, left, down)]
-    back = convert.observation(scan, convert.velocity_msg(obs.velocity, ns),
-                               convert.recharge_msg(obs.recharge, ns), obs.battery)
+    back = record_msgs.observation(scan, record_msgs.velocity_msg(obs.velocity, ns),
+                               record_msgs.recharge_msg(obs.recharge, ns), obs.battery)
     assert back == obs
-    assert convert.stamp_ns(scan.header.stamp) == ns == 5_000_000_000
+    assert record_msgs.stamp_ns(scan.header.stamp) == ns == 5_000_000_000
 
 
 def test_time_and_battery_messages():
-    assert convert.stamp_ns(convert.time_msg(12_345_678_901)) == 12_345_678_901
+    assert record_msgs.stamp_ns(record_msgs.time_msg(12_345_678_901)) == 12_345_678_901
     msg = convert.battery_msg(42.5, True, True, 0)
     assert msg.percentage == pytest.approx(0.425)
     assert msg.power_supply_status == msg.POWER_SUPPLY_STATUS_CHARGING

@@ -30,7 +30,8 @@ def test_directions_match_the_messages_and_the_map_frame():
 def test_a_components_stream_depends_only_on_seed_and_name():
     a, b = component_rng(3, 'judge/root'), component_rng(3, 'judge/root')
     assert np.array_equal(a.random(5), b.random(5))
-    assert not np.array_equal(component_rng(3, 'root').random(5), component_rng(4, 'root').random(5))
+    assert not np.array_equal(component_rng(3, 'root').random(5),
+                              component_rng(4, 'root').random(5))
     for bad in (-1, 1.5, True, '3'):
         with pytest.raises(ValueError, match='seed must be a non-negative integer'):
             component_rng(bad, 'root')

@@ -4,23 +4,23 @@ import pytest
 
 import aj_msgs.msg as msgs  # noqa: E402  (missing aj_msgs fails the module, never skips it)
 
-from aj_judge import convert  # noqa: E402
+from aj_ros import record_msgs  # noqa: E402
 from aj_vocab.directions import DOWN, NO_OPTION, RECHARGE, RIGHT, UP  # noqa: E402
 from aj_vocab.records import Proposal, Verdict  # noqa: E402
 
 
 def test_command_round_trip():
     proposal = Proposal(action=RIGHT, state_key='C,F,F,X|0,+', option=UP, tick=41, episode=3)
-    msg = convert.command_from_proposal(proposal)
+    msg = record_msgs.command_from_proposal(proposal)
     assert isinstance(msg, msgs.PrimitiveCommand) and msg.header.frame_id == 'map'
-    assert convert.proposal_from_msg(msg) == proposal
+    assert record_msgs.proposal_from_msg(msg) == proposal
 
 
 def test_option_round_trip_uses_no_option():
     proposal = Proposal(action=RECHARGE, state_key='s', option=NO_OPTION, tick=7, episode=1)
-    msg = convert.option_from_proposal(proposal, 'strategist')
+    msg = record_msgs.option_from_proposal(proposal, 'strategist')
     assert msg.level == msgs.OptionChoice.STRATEGIST and not msg.terminated
-    assert convert.proposal_from_msg(msg) == proposal
+    assert record_msgs.proposal_from_msg(msg) == proposal
 
 
 @pytest.mark.parametrize('level', ['tactician', 'strategist', 'root'])
@@ -28,27 +28,27 @@ def test_verdict_round_trip(level):
     verdict = Verdict(proposed=RIGHT, judged=DOWN, overruled=True, probability=0.5,
                       state_key='k', enabled=True, interjections=4, tick=9, episode=2,
                       level=level)
-    msg = convert.verdict_to_msg(verdict)
-    assert msg.level == convert.LEVEL_CODES[level]
-    assert convert.verdict_from_msg(msg) == verdict
+    msg = record_msgs.verdict_to_msg(verdict)
+    assert msg.level == record_msgs.LEVEL_CODES[level]
+    assert record_msgs.verdict_from_msg(msg) == verdict
 
 
 def test_judged_output_keeps_every_other_field():
     msg = msgs.PrimitiveCommand(direction=RIGHT, option=UP, tick=5, episode=2, state_key='x')
     msg.header.stamp.sec = 12
     verdict = Verdict(RIGHT, DOWN, True, 0.95, 'x', True, 1, 5, 2, 'tactician')
-    out = convert.judged_output(msg, verdict)
+    out = record_msgs.judged_output(msg, verdict)
     assert out.direction == DOWN and msg.direction == RIGHT
     assert (out.option, out.tick, out.episode, out.state_key, out.header.stamp.sec) == (
         UP, 5, 2, 'x', 12)
     choice = msgs.OptionChoice(level=msgs.OptionChoice.ROOT, option=0, tick=3, state_key='r')
-    out = convert.judged_output(choice, Verdict(0, 1, True, 0.95, 'r', True, 1, 3, 0, 'root'))
+    out = record_msgs.judged_output(choice, Verdict(0, 1, True, 0.95, 'r', True, 1, 3, 0, 'root'))
     assert (out.option, out.level, out.tick, out.state_key) == (1, msgs.OptionChoice.ROOT, 3,
                                                                  'r')
 
 
 def test_message_type_per_level():
-    assert convert.message_type('tactician') is msgs.PrimitiveCommand
-    assert convert.message_type('root') is msgs.OptionChoice
+    assert record_msgs.message_type('tactician') is msgs.PrimitiveCommand
+    assert record_msgs.message_type('root') is msgs.OptionChoice
     with pytest.raises(ValueError, match='level'):
-        convert.message_type('pilot')
+        record_msgs.message_type('pilot')
