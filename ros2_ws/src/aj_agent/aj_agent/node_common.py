@@ -5,7 +5,7 @@ descriptions, units and ranges, all read-only), builds its level's core from a v
 dataclass and wraps it in the level's driver (:mod:`aj_agent.sync`, pure logic), then only
 translates messages to driver calls and the driver's outputs back to messages. A bad parameter
 value ends the node at start-up with one line ``error: <node>: parameter '<name>': <reason>``
-and exit code 2 (:mod:`aj_sim.node_main`, shared with the env and judge nodes).
+and exit code 2 (:mod:`aj_ros.node_main`, shared with the env and judge nodes).
 
 Topics (relative; the graph runner puts them in ``/aj`` and remaps ``<level>/proposed`` onto the
 consumer when the level has no judge):
@@ -39,13 +39,13 @@ from rclpy.node import Node
 from aj_agent import convert
 from aj_agent.agent_config import evaluation_overrides
 from aj_agent.sarsa import SarsaConfig
-from aj_sim import node_main, node_qos as qos
-from aj_sim.node_main import from_value_error, ParameterError, refused
+from aj_ros import node_main, node_qos as qos, record_msgs
+from aj_ros.node_main import from_value_error, ParameterError, refused
 
 MODES = ('lockstep', 'realtime')
 MAX_SEED = 2 ** 31 - 1
 
-#: A bad parameter value: run() prints it in one line (aj_sim.node_main) and exits with code 2.
+#: A bad parameter value: run() prints it in one line (aj_ros.node_main) and exits with code 2.
 ConfigError = ParameterError
 
 
@@ -206,7 +206,7 @@ class AgentNode(Node):
         """Extra subscriptions of the level (strategy, statuses, root option)."""
 
     def subscribe(self, msg_type, topic, callback, profile=qos.DECISION_SUB):
-        """A subscription with the incompatible-QoS event logged (aj_sim.node_qos); decision
+        """A subscription with the incompatible-QoS event logged (aj_ros.node_qos); decision
         topics by default."""
         return qos.subscription(self, msg_type, topic, callback, profile)
 
@@ -215,24 +215,24 @@ class AgentNode(Node):
 
     # -- callbacks --------------------------------------------------------------------------
     def _on_scan(self, msg) -> None:
-        self._emit(self.driver.on_sensor('scan', convert.stamp_ns(msg.header.stamp),
-                                         convert.ranges_from_scan(msg)))
+        self._emit(self.driver.on_sensor('scan', record_msgs.stamp_ns(msg.header.stamp),
+                                         record_msgs.ranges_from_scan(msg)))
 
     def _on_velocity(self, msg) -> None:
-        self._emit(self.driver.on_sensor('velocity', convert.stamp_ns(msg.header.stamp),
-                                         convert.velocity_from_msg(msg)))
+        self._emit(self.driver.on_sensor('velocity', record_msgs.stamp_ns(msg.header.stamp),
+                                         record_msgs.velocity_from_msg(msg)))
 
     def _on_recharge(self, msg) -> None:
-        self._emit(self.driver.on_sensor('recharge', convert.stamp_ns(msg.header.stamp),
-                                         convert.recharge_from_msg(msg)))
+        self._emit(self.driver.on_sensor('recharge', record_msgs.stamp_ns(msg.header.stamp),
+                                         record_msgs.recharge_from_msg(msg)))
 
     def _on_step(self, msg) -> None:
-        self._emit(self.driver.on_step(convert.stamp_ns(msg.header.stamp),
-                                       convert.step_info(msg)))
+        self._emit(self.driver.on_step(record_msgs.stamp_ns(msg.header.stamp),
+                                       record_msgs.step_info(msg)))
 
     def _on_verdict(self, msg) -> None:
         try:
-            verdict = convert.verdict_from_msg(msg)
+            verdict = record_msgs.verdict_from_msg(msg)
         except ValueError as exc:
             self.get_logger().warning(f'verdict dropped: {exc}')
             return
@@ -243,20 +243,20 @@ class AgentNode(Node):
 
     def _emit(self, outs) -> None:
         for out in outs:
-            stamp = convert.time_msg(out.stamp)
+            stamp = record_msgs.time_msg(out.stamp)
             if out.kind == 'status':
                 self._pub_status.publish(convert.termination_to_msg(out.payload, out.stamp))
             elif self.proposal_kind == 'command':
-                self._pub_proposed.publish(convert.command_from_proposal(out.payload, stamp))
+                self._pub_proposed.publish(record_msgs.command_from_proposal(out.payload, stamp))
             else:
-                self._pub_proposed.publish(convert.option_from_proposal(
+                self._pub_proposed.publish(record_msgs.option_from_proposal(
                     out.payload, self.option_level, stamp))
         while self.driver.warnings:
             self.get_logger().warning(self.driver.warnings.pop(0))
 
 
 def run(node_class, args=None) -> None:
-    """The Jazzy entry point, shared with every node: aj_sim.node_main.run (exit 2
+    """The Jazzy entry point, shared with every node: aj_ros.node_main.run (exit 2
     with one line on a bad parameter). Spins rclpy's EventsExecutor (with spin_once(); about
     half the CPU time per message of the single-threaded executor, docs/benchmarks.md);
     AJ_EXECUTOR=single switches back."""

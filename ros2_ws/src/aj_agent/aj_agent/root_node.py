@@ -8,10 +8,10 @@ unjudged). Without the battery model it proposes EXPLORE at the start of every e
 """
 
 from aj_agent.configs import RootConfig
-from aj_agent.root import Root
 from aj_agent.node_common import AgentNode, declare, declare_config, run
+from aj_agent.root import Root
 from aj_agent.sync import RootDriver
-from aj_sim.seeding import component_rng
+from aj_vocab.seeding import component_rng
 
 
 class RootNode(AgentNode):
@@ -34,9 +34,10 @@ class RootNode(AgentNode):
 
     def subscribe_inputs(self, option_type) -> None:
         from aj_agent import convert
+        from aj_ros import record_msgs
 
         def on_status(msg):
-            self._emit(self.driver.on_status(convert.stamp_ns(msg.header.stamp),
+            self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
                                              convert.termination_from_msg(msg)))
         self.subscribe(option_type, 'strategist/status', on_status)
 

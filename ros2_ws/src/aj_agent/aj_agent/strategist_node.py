@@ -12,10 +12,10 @@ same values. Subscribes ``scan``, ``velocity``, ``recharge``, ``step``, ``tactic
 import dataclasses
 
 from aj_agent.configs import StrategistConfig, TacticianConfig
-from aj_agent.strategist import Strategist
 from aj_agent.node_common import AgentNode, declare, declare_config, run
+from aj_agent.strategist import Strategist
 from aj_agent.sync import StrategistDriver
-from aj_sim.seeding import component_rng
+from aj_vocab.seeding import component_rng
 
 #: The defaults of the mask's subgoal test are the tactician's defaults.
 DEFAULTS = dataclasses.replace(StrategistConfig(),
@@ -45,9 +45,10 @@ class StrategistNode(AgentNode):
 
     def subscribe_inputs(self, option_type) -> None:
         from aj_agent import convert
+        from aj_ros import record_msgs
 
         def on_status(msg):
-            self._emit(self.driver.on_status(convert.stamp_ns(msg.header.stamp),
+            self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
                                              convert.termination_from_msg(msg)))
 
         def on_root_option(msg):

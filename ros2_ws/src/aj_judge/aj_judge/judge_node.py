@@ -16,7 +16,7 @@ earlier-arriving proposals wait in a FIFO. So DDS reordering between the two top
 a verdict, and the node decides exactly what the batch runner decides for the same seed.
 
 Repeats: the lockstep env publishes a tick again when its command does not come (a message
-lost before its reader matched: our subscriptions are volatile, aj_sim.node_qos). A repeated
+lost before its reader matched: our subscriptions are volatile, aj_ros.node_qos). A repeated
 step event changes nothing here; a repeated proposal of a tick already decided makes the judge
 publish its verdict and output for it again, from a cache (no new draw), and one still waiting
 is not queued twice. A restarted judge (``aj run --respawn``) receives no history and decides
@@ -38,14 +38,13 @@ from rclpy.parameter import Parameter
 from rcl_interfaces.msg import SetParametersResult
 from std_srvs.srv import SetBool
 
-from aj_judge import convert
 from aj_judge.judge import JudgeConfig, UNSAFE_AFTER_BACKUP
 from aj_judge.level import (BACKUPS, LEVEL_DEFAULTS, LEVELS, STATES, UNSAFE_EVENTS,
                             UNSAFE_SPEED_MAX, LevelJudge)
 from aj_judge.presets import DEFAULT_ROW, ROWS, preset
 from aj_msgs.msg import JudgeVerdict, OptionChoice, StepEvent
-from aj_sim import node_main, node_qos as qos
-from aj_sim.node_main import from_value_error, ParameterError, refused
+from aj_ros import node_main, node_qos as qos, record_msgs
+from aj_ros.node_main import from_value_error, ParameterError, refused
 
 #: Proposals held while their step events are outstanding; beyond this the oldest is dropped.
 MAX_PENDING = 1000
@@ -54,7 +53,7 @@ MAX_ANSWERED = 16
 MAX_SEED = 2 ** 31 - 1
 
 
-#: A bad parameter value; main() prints it in one line (aj_sim.node_main) and exits with code 2.
+#: A bad parameter value; main() prints it in one line (aj_ros.node_main) and exits with code 2.
 ConfigError = ParameterError
 
 
@@ -68,7 +67,7 @@ class JudgeNode(Node):
         except (ValueError, TypeError) as exc:   # validate() and LevelJudge: 'name: reason'
             raise refused(self, from_value_error(exc)) from None
         self._level = self._level_judge.level
-        self._msg_type = convert.message_type(self._level)
+        self._msg_type = record_msgs.message_type(self._level)
         self._pending = deque()   # (message, proposal or None) in arrival order
         self._stepped = None      # (episode, tick) of the newest step event processed
         self.rejected = 0         # malformed or out-of-order proposals dropped
@@ -227,7 +226,7 @@ class JudgeNode(Node):
         if key[2]:
             self._pending.append((msg, None))  # not a choice: forwarded as is, in order
         else:
-            self._pending.append((msg, convert.proposal_from_msg(msg)))
+            self._pending.append((msg, record_msgs.proposal_from_msg(msg)))
         if len(self._pending) > MAX_PENDING:
             dropped, _ = self._pending.popleft()
             self.rejected += 1
@@ -247,7 +246,7 @@ class JudgeNode(Node):
     def _release(self) -> None:
         while self._pending:
             msg, proposal = self._pending[0]
-            probe = proposal or convert.proposal_from_option(msg)
+            probe = proposal or record_msgs.proposal_from_option(msg)
             if not self._ready(probe):
                 return
             self._pending.popleft()
@@ -268,8 +267,8 @@ class JudgeNode(Node):
         self.decided += 1
         # Verdict first: the actor holds it before the env steps on with the output.
         self._publish(self._key(msg), [
-            (self._verdict_pub, convert.verdict_to_msg(verdict, stamp=msg.header.stamp)),
-            (self._output_pub, convert.judged_output(msg, verdict))])
+            (self._verdict_pub, record_msgs.verdict_to_msg(verdict, stamp=msg.header.stamp)),
+            (self._output_pub, record_msgs.judged_output(msg, verdict))])
 
 
 def main(args=None):
