@@ -127,3 +127,18 @@ def test_a_world_s_physics_is_under_the_sim_settings_file(tmp_path, world_with_p
 def test_lockstep_graph_in_a_world_with_physics_equals_in_process(tmp_path, ros_domain,
                                                                  world_with_physics):
     graph_equals_batch(tmp_path, '--world', world_with_physics, 'collisions.csv')
+
+
+def test_one_default_world_everywhere():
+    """The default world is named once (aj_sim.world.DEFAULT_WORLD): the runners, the env node
+    and the Gymnasium env all fly it, with its own physics."""
+    import inspect
+    from aj_bringup.presets import RunSpec, default_world
+    from aj_sim.env_node import NodeSettings
+    from aj_sim.gym_env import UavNavEnv
+    from aj_sim.world import DEFAULT_WORLD, load_world
+    assert DEFAULT_WORLD == 'calibrated'
+    assert load_world(default_world()).name == DEFAULT_WORLD
+    assert NodeSettings().world == DEFAULT_WORLD
+    assert inspect.signature(UavNavEnv).parameters['world'].default == DEFAULT_WORLD
+    assert RunSpec(preset='flat').sim.drag == 0.198  # the calibrated world's own drag

@@ -61,18 +61,9 @@ PRESETS = {
 
 
 def default_world() -> str:
-    """Path of the default world (aj_sim/config/worlds/building.yaml), installed or in source."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = os.path.join(get_package_share_directory('aj_sim'), 'config', 'worlds',
-                            'building.yaml')
-        if os.path.isfile(path):
-            return path
-    except Exception:  # noqa: BLE001 - not built / not on the ament index: use the source tree
-        pass
-    here = os.path.dirname(os.path.abspath(__file__))
-    return os.path.normpath(os.path.join(here, '..', '..', 'aj_sim', 'config', 'worlds',
-                                         'building.yaml'))
+    """Path of the default world (aj_sim.world.DEFAULT_WORLD), in the source tree or installed."""
+    from aj_sim.world import DEFAULT_WORLD, world_path
+    return str(world_path(DEFAULT_WORLD))
 
 
 @dataclasses.dataclass(frozen=True)

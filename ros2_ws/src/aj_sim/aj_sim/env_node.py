@@ -51,7 +51,7 @@ from aj_ros.node_main import from_value_error, ParameterError, refused
 from aj_sim import convert
 from aj_sim.config import FIELD_RANGES, SimConfig, field_docs
 from aj_sim.env import EpisodeTally, UavEnv
-from aj_sim.world import load_world, world_physics
+from aj_sim.world import DEFAULT_WORLD, load_world, world_physics
 from aj_vocab.directions import DIRECTIONS, name as direction_name
 
 MODES = ('lockstep', 'realtime')
@@ -70,7 +70,7 @@ ConfigError = ParameterError
 class NodeSettings:
     """The env node's own parameters (SimConfig holds the physics)."""
 
-    world: str = 'building'
+    world: str = DEFAULT_WORLD
     seed: int = 0
     episodes: int = 0
     mode: str = 'lockstep'

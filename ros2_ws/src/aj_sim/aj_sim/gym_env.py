@@ -28,7 +28,8 @@ from aj_vocab.directions import DIRECTIONS, VECTORS
 from aj_vocab.records import Observation
 from .env import UavEnv
 from aj_vocab.float32 import f32
-from .world import World, WorldError, load_world, world_dirs, world_path, world_physics
+from .world import (DEFAULT_WORLD, World, WorldError, load_world, world_dirs, world_path,
+                    world_physics)
 
 #: The registered id.
 ENV_ID = 'aj/UavNav-v0'
@@ -63,7 +64,7 @@ def shipped_worlds() -> list:
 
 def _load(world, body_radius: float):
     if world is None:
-        world = 'building'
+        world = DEFAULT_WORLD
     if isinstance(world, World):
         return world
     if not isinstance(world, str) and not hasattr(world, '__fspath__'):
@@ -84,7 +85,7 @@ def _world_physics(world) -> dict:
         path = world_path(world)
         if path.is_file():
             return world_physics(path)
-    return {} if world is not None else world_physics('building')
+    return {} if world is not None else world_physics(DEFAULT_WORLD)
 
 
 def to_observation(obs) -> Observation:
@@ -107,8 +108,8 @@ class UavNavEnv(gymnasium.Env):
     """A point-mass UAV in a building interior that must reach a goal region (`UavEnv`).
 
     ## Arguments
-    `world`: a shipped world name ('building', 'hall', 'open_room', ...), a world YAML file or
-    a `World`;
+    `world`: a shipped world name ('calibrated', the default, 'building', 'hall', ...), a world
+    YAML file or a `World`;
     `battery`: the battery model on (drain, recharge zone, depletion); `max_steps`: the env's
     own step cap in command intervals (SimConfig.max_steps when None); `sim`: further
     SimConfig fields as a mapping (e.g. `{'start_jitter': 0.5}`); `observation`: 'box' or
@@ -166,7 +167,7 @@ class UavNavEnv(gymnasium.Env):
 
     metadata = {'render_modes': ['rgb_array'], 'render_fps': 4}
 
-    def __init__(self, world='building', battery: bool = False, max_steps=None, sim=None,
+    def __init__(self, world=DEFAULT_WORLD, battery: bool = False, max_steps=None, sim=None,
                  observation: str = 'box', render_mode=None, track_length: int = 200,
                  pixels_per_metre: float = 20.0):
         if not isinstance(battery, (bool, np.bool_)):
