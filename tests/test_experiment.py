@@ -136,3 +136,20 @@ def test_no_pool_worker_outlives_a_killed_experiment(sig):
     for w in left:
         os.kill(w, signal.SIGKILL)
     assert not left, f'pool workers {left} outlived their parent ({sig.name})'
+
+
+def test_the_setting_section_is_written_from_what_the_experiment_ran_with(tmp_path):
+    """REPORT.md's differences of setting name the experiment's own world and physics and the
+    learners' current defaults, not a fixed text."""
+    from aj_agent.configs import FlatConfig, StrategistConfig
+    from aj_bringup.reporting import setting_notes
+    default = setting_notes({})
+    assert "world is `calibrated`" in default and 'linear air drag 0.198 1/s' in default
+    flat, strat = FlatConfig().sarsa, StrategistConfig().sarsa
+    assert f'Flat SARSA {flat.alpha:g} / {flat.gamma:g} / {flat.q_init:g}' in default
+    assert f'Strategist {strat.alpha:g} / {strat.gamma:g} / {strat.q_init:g}' in default
+    physics = tmp_path / 'physics.yaml'
+    physics.write_text('restitution: 0.3\n')
+    hall = setting_notes({'world': 'hall', 'sim_config': str(physics), 'judge_row': 8})
+    assert "world is `hall`" in hall and 'no drag' in hall
+    assert 'restitution 0.3' in hall and 'Table 3 row 8 (j0' in hall

@@ -121,7 +121,7 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=None,
             target = json.load(f)['target']
     from aj_bringup.presets import STUDIES
     paths = []
-    notes = setting_notes() + experiment_settings(exp_dir)
+    notes = setting_notes(_experiment_meta(exp_dir)) + experiment_settings(exp_dir)
     if target == 'all':
         for study in ('table2', 'table3', 'battery'):
             paths += [str(p) for p in write_experiment_report(
@@ -138,18 +138,26 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=None,
     return paths
 
 
-def experiment_settings(exp_dir: str) -> str:
-    """The world, agent and physics settings an experiment ran with, when not the defaults (its
-    experiment.json), as lines for the differences section."""
+def _experiment_meta(exp_dir: str) -> dict:
+    """An experiment folder's experiment.json ({} if it has none or it is unreadable)."""
     try:
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
             meta = json.load(f)
     except (OSError, ValueError):
+        return {}
+    return meta if isinstance(meta, dict) else {}
+
+
+def experiment_settings(exp_dir: str) -> str:
+    """The world, agent and physics settings an experiment ran with, when not the defaults (its
+    experiment.json), as lines for the differences section."""
+    meta = _experiment_meta(exp_dir)
+    if not meta:
         return ''
     lines = []
     if meta.get('world'):
         lines.append(f'- **World of this experiment:** `{os.path.basename(meta["world"])}` '
-                     f'(not the default building).')
+                     f'(not the default world).')
     if meta.get('max_steps'):
         lines.append(f'- **Step cap of this experiment:** {meta["max_steps"]} primitive actions.')
     sections = {k: v for k, v in (meta.get('agent_config') or {}).items() if v}
@@ -167,12 +175,70 @@ def experiment_settings(exp_dir: str) -> str:
     return ('\n' + '\n'.join(lines) + '\n') if lines else ''
 
 
-def setting_notes() -> str:
-    """How our setting differs from the paper's (for the REPORT.md section on it)."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    path = os.path.join(here, 'setting_notes.md')
-    with open(path) as f:
-        return f.read()
+def setting_notes(meta: dict | None = None) -> str:
+    """How our setting differs from the paper's (REPORT.md's section on it), written from the
+    values the experiment ran with: its world and that world's physics, the env's and the
+    learners' defaults, the judge's Table 3 row. `meta`: experiment.json (None: defaults)."""
+    from aj_agent.configs import FlatConfig, RootConfig, StrategistConfig, TacticianConfig
+    from aj_bringup.presets import RunSpec
+    from aj_judge.presets import preset
+    from aj_sim.world import load_world
+    meta = meta or {}
+    spec = RunSpec(preset='shrl', world=meta.get('world'), sim_config=meta.get('sim_config'))
+    world, sim = load_world(spec.world_path), spec.sim
+    flat, tact, strat, root = FlatConfig(), TacticianConfig(), StrategistConfig(), RootConfig()
+    judge = preset(int(meta.get('judge_row') or 1))
+
+    def sarsa(c):
+        return f'{c.alpha:g} / {c.gamma:g} / {c.q_init:g}'
+    if sim.drag > 0:
+        speed = (f'linear air drag {sim.drag:g} 1/s (terminal speed of full thrust '
+                 f'{sim.force / (sim.mass * sim.drag):.2f} m/s), the speed clamped at '
+                 f'{sim.v_max:g} m/s')
+    else:
+        speed = f'no drag, the speed clamped at {sim.v_max:g} m/s'
+    physics = dict(world.physics)
+    carried = (' (the world file\'s own physics: ' + ', '.join(
+        f'{k} {v:g}' for k, v in sorted(physics.items())) + ')') if physics else ''
+    return f"""Our setting follows the paper's Table 1 (mass {sim.mass:g} kg, force {sim.force:g} N, v_max \
+{sim.v_max:g} m/s, v_safe {sim.v_safe:g} m/s, T_i {sim.command_interval:g} s, epsilon 0.05) and \
+Section IV (rewards -1 / -10 / 0, four range sensors at resolution 3, velocity in x and y, four \
+primitive actions). Where the paper is silent or not available we chose, and every choice \
+changes the numbers beside the paper's:
+
+- **Map.** The paper's Figure 7 is not available. This experiment's world is `{world.name}`: \
+{world.description.strip() or 'no description'} Its random agent's figures (primitive actions \
+per episode, collisions per action, with 95 % intervals): `aj world stats {world.name} \
+--trials 10`; docs/worlds.md has those of the shipped worlds (paper: about 3,278 and 0.146).
+- **Dynamics.** Point mass, {speed}, integrated at {sim.physics_rate:g} Hz{carried}; bounce \
+with restitution {sim.restitution:g} (normal component reversed and scaled); a touch below \
+{sim.contact_speed:g} m/s is a resting contact, not a bounce; square footprint of half-width \
+{sim.body_radius:g} m; ranges from the body surface, capped at {sim.max_range:g} m.
+- **Battery** (battery study only). Drains {sim.drain_rate:g} %/s, held at its \
+{sim.battery_lower_bound:g} % lower bound when depleted (-10 per interval there), refills at \
+{sim.recharge_rate:g} %/s within the recharge radius.
+- **Episodes.** An episode ends at the goal or at a step cap ({sim.max_steps:,} primitive \
+actions unless the experiment sets another; the paper's episodes only end at the goal).
+- **Agents** (alpha / gamma / initial Q; the paper gives only epsilon). Flat SARSA \
+{sarsa(flat.sarsa)} on ranges binned at {', '.join(f'{v:g}' for v in flat.range_thresholds)} m \
+and velocity per axis at {', '.join(f'{v:g}' for v in flat.velocity_magnitudes)} m/s. \
+Tactician {sarsa(tact.sarsa)}, its tables in the {tact.frame} frame, a strategy ending at its \
+subgoal (within {tact.range_thresholds[0]:g} m of the wall ahead, closing on it slower than \
+{tact.stationary_speed:g} m/s{'' if tact.bounce_subgoal else ', in an interval without a bounce'}) \
+or after {tact.step_cap} ticks, pseudo-reward {tact.subgoal_reward:g} at the subgoal. \
+Strategist {sarsa(strat.sarsa)} on range bins {', '.join(f'{v:g}' for v in strat.range_thresholds)} \
+m and its last {strat.history} strateg{'y' if strat.history == 1 else 'ies'}; root \
+{sarsa(root.sarsa)}. How they were chosen: docs/learning.md. Settings other than these \
+are listed under "Agent settings" when the experiment was run with `--agent-config`.
+- **Judge.** Baseline Table 3 row {int(meta.get('judge_row') or 1)} (j0 {judge.j0:g}, phi {judge.phi:g}, rho \
+{judge.rho:g}, lower bound {judge.lower_bound:g}; Table 1's phi 0.9 disagrees with the text), \
+keyed on the tactician's proposal state. Primitive-level backup: brake, i.e. thrust against \
+the velocity's larger component (against the strategy when nearly still); root-level backup: \
+recharge. An unsafe outcome punishes the state even when the backup was executed (the paper's \
+assumption).
+- **Statistics.** Our intervals are 95 % Student-t intervals over trials; the paper reports \
+plain averages over 3 trials.
+"""
 
 
 def report_path(path: str, out: str | None = None, stream=None) -> int:
