@@ -1,7 +1,9 @@
 """Issue 7: the paper's findings on a reduced study with fixed seeds (in-process, no DDS).
 
 The same `aj experiment` machinery and `findings()` checks as the full study, on 2 trials of
-30 episodes (step cap 1500). Asserted: the orderings that hold on our setting (the judge lowers
+30 episodes (step cap 1500), in the `building` without drag (the default world until the
+calibrated one, where these orderings were measured; the calibrated world's own findings are
+reported in docs/results.md, whatever they are). Asserted: the orderings that hold on our setting (the judge lowers
 total and fast collisions below HRL; Table 3 row 8 has fewer fast collisions and more
 interjections than row 1). The root-level judge's effect on battery depletions is checked and
 reported with its numbers (it does not hold at full size). The paper's "flat RL
@@ -16,9 +18,10 @@ import pytest
 from aj_bringup.experiment import run_experiment
 from aj_bringup.findings import findings
 from aj_bringup.measures import load_experiment
+from aj_sim.world import world_path
 
 SMALL = dict(episodes=30, trials=2, seed=11, workers=2, max_steps=1500, report=False,
-             quiet=True)
+             quiet=True, world=str(world_path('building')))
 
 
 @pytest.fixture(scope='module')
