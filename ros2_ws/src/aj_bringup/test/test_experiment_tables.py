@@ -13,7 +13,7 @@ from aj_bringup.experiment import judge_table_name, run_experiment
 from aj_bringup.presets import RunSpec
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '..', '..'))
-EPISODES, MAX_STEPS, SEED = 3, 150, 2
+EPISODES, MAX_STEPS, SEED = 3, 300, 2  # enough steps for a few states with one best action
 
 
 def trained(preset: str):
