@@ -81,7 +81,7 @@ def candidates():
 
 def distance(actions: float, collisions: float) -> float:
     """The rule's d: the larger relative error, each over its band."""
-    from aj_bringup import paper
+    from aj_analysis import paper
     return max(abs(actions / PAPER_ACTIONS - 1) / ACTIONS_BAND,
                abs(collisions / paper.RANDOM_COLLISIONS_PER_ACTION - 1) / COLLISIONS_BAND)
 

@@ -1,7 +1,7 @@
 """Issue 8, bad input: a clear one-line error naming the thing and the reason, exit status 2 for
 a user's mistake, no traceback, and no crash of a running node. One test per kind not covered
 elsewhere (command-line flags: test_cli_errors.py; more parameter values per node: the
-packages' node tests; damaged bags at the library level: aj_bringup/test/test_bag.py).
+packages' node tests; damaged bags at the library level: aj_bag/test/test_bag.py).
 
 - every node executable refuses an out-of-range parameter (one value each, all eight), and a
   wrong type, an unknown choice or a broken cross-field rule, in one line of one form:
@@ -63,7 +63,7 @@ PARAMETER_ERROR = re.compile(r"^error: (?P<node>[\w/]+): parameter '(?P<name>\w+
     ('aj_agent', 'flat', 'gamma:=2.0', 'must be in [0, 1], got 2.0'),
     ('aj_agent', 'random', 'seed:=-3', 'must be in [0, 2147483647], got -3'),
     ('aj_judge', 'judge', 'phi:=-0.5', 'must be in [0, 1], got -0.5'),
-    ('aj_bringup', 'recorder', 'queue_depth:=0', 'must be in [1, 100000], got 0'),
+    ('aj_bag', 'recorder', 'queue_depth:=0', 'must be in [1, 100000], got 0'),
 ])
 def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, package, name,
                                                       param, reason):
@@ -88,9 +88,9 @@ def test_every_node_refuses_an_out_of_range_parameter(tmp_path, ros_domain, pack
     ('aj_judge', 'judge', 'level:=pilot', "must be one of tactician, strategist, root, got "
                                           "'pilot'"),
     ('aj_judge', 'judge', 'phi:=1.0', 'forgiveness factor must satisfy 0 < phi < 1, got 1.0'),
-    ('aj_bringup', 'recorder', 'time_source:=cpu', "must be one of sim, wall, got 'cpu'"),
-    ('aj_bringup', 'recorder', 'namespace:=aj', "must be absolute (start with /), got 'aj'"),
-    ('aj_bringup', 'recorder', 'topics:=5', "expected a list of strings, got '5' (integer)"),
+    ('aj_bag', 'recorder', 'time_source:=cpu', "must be one of sim, wall, got 'cpu'"),
+    ('aj_bag', 'recorder', 'namespace:=aj', "must be absolute (start with /), got 'aj'"),
+    ('aj_bag', 'recorder', 'topics:=5', "expected a list of strings, got '5' (integer)"),
 ])
 def test_a_refused_parameter_is_one_line_of_one_form_naming_node_parameter_reason(
         ros_domain, package, name, param, reason):
@@ -212,7 +212,7 @@ def test_bad_commands_into_a_running_graph_are_counted_and_change_nothing(tmp_pa
 
 def _bag(path: Path) -> Path:
     """A small bag of two 30-step episodes, chunks of 10 messages."""
-    from aj_bringup.bag import BagWriter
+    from aj_bag.bag import BagWriter
     from aj_msgs.msg import StepEvent
     from rclpy.serialization import serialize_message
     writer = BagWriter(path, flush_messages=10)

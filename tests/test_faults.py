@@ -17,7 +17,7 @@
 - Start order: nodes started in any order and with delays find each other and the run equals
   the in-process twin; a late subscriber gets the latched world markers and the first tick.
 
-Recorder SIGINT/SIGTERM (a complete bag) is covered by aj_bringup/test/test_recorder.py.
+Recorder SIGINT/SIGTERM (a complete bag) is covered by aj_bag/test/test_recorder.py.
 """
 
 import os
@@ -37,7 +37,7 @@ SEED = 7
 EPISODES = 30
 MAX_STEPS = 100
 RUN = ['shrl', '--episodes', EPISODES, '--seed', SEED, '--max-steps', MAX_STEPS]
-#: The recorder's default flush policy (aj_bringup.recorder_node): messages, wall seconds.
+#: The recorder's default flush policy (aj_bag.recorder_node): messages, wall seconds.
 FLUSH_MESSAGES, FLUSH_PERIOD = 500, 0.5
 RECEIVED = re.compile(r'^runner: (\d+) step events \(last: episode (\d+), tick (\d+)\)')
 
@@ -52,7 +52,7 @@ def twin(tmp_path_factory):
 
 
 def step_keys(bag) -> list:
-    from aj_bringup.bag import bag_step_events
+    from aj_bag.bag import bag_step_events
     return sorted({(int(s.episode), int(s.tick)) for s in bag_step_events(bag)})
 
 
@@ -123,7 +123,7 @@ def test_sigkill_of_a_node_ends_the_run_and_keeps_what_came_before(tmp_path, ros
     assert 1 <= len(rows) < EPISODES and rows == twin[:len(rows)], (rows, twin)
     # the bag was closed by the recorder (stopped last, cleanly) and holds every step event
     # the runner counted, without a gap
-    from aj_bringup.bag import bag_info
+    from aj_bag.bag import bag_info
     info = bag_info(out / 'bag')
     assert info.message_count > 0
     keys = step_keys(out / 'bag')
@@ -145,7 +145,7 @@ def test_sigkill_of_a_node_ends_the_run_and_keeps_what_came_before(tmp_path, ros
 
 def test_sigkill_of_the_recorder_then_reindex_recovers_up_to_the_last_chunk(tmp_path,
                                                                            ros_domain, twin):
-    from aj_bringup.bag import BagError, bag_info, read_bag
+    from aj_bag.bag import BagError, bag_info, read_bag
     run = AjRun(*RUN, out=tmp_path / 'run')
     try:
         # kill it in episode 3, at least 3.5 s after episode 1 ended (see the bound below)
@@ -298,7 +298,7 @@ def orphans(run: AjRun) -> str:
 
 
 def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros_domain):
-    from aj_bringup.bag import bag_info
+    from aj_bag.bag import bag_info
     run = AjRun(*RUN, out=tmp_path / 'run')
     try:
         run.wait_for(rf'^episode 1/{EPISODES}:', 120)

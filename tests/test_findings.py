@@ -14,8 +14,8 @@ import os
 import pytest
 
 from aj_bringup.experiment import run_experiment
-from aj_bringup.findings import findings
-from aj_bringup.measures import load_experiment
+from aj_analysis.findings import findings
+from aj_analysis.measures import load_experiment
 
 SMALL = dict(episodes=30, trials=2, seed=11, workers=2, max_steps=1500, report=False,
              quiet=True)

@@ -70,7 +70,7 @@ def test_layout_is_a_foxglove_layout():
 
 @pytest.mark.graph
 def test_every_layout_topic_is_in_a_recorded_run(tmp_path, ros_domain):
-    from aj_bringup.bag import bag_info, read_bag
+    from aj_bag.bag import bag_info, read_bag
 
     wanted = {}
     for path in layout_paths(load_layout()):

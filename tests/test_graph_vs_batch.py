@@ -59,13 +59,13 @@ def test_lockstep_graph_equals_in_process(preset, tmp_path, ros_domain):
     track = (tmp_path / 'graph' / 'track.csv').read_text().splitlines()
     assert len(track) > 1 + 2 * 3
     # the bag's report draws the same map as the run: its world markers are the world
-    from aj_bringup.figures import run_map
-    from aj_bringup.run_folder import load_run
+    from aj_analysis.figures import run_map
+    from aj_analysis.run_folder import load_run
     assert run_map(load_run(tmp_path / 'from_bag')) == run_map(load_run(tmp_path / 'graph'))
     assert (tmp_path / 'from_bag' / 'track.png').stat().st_size > 20000
     # the bag's report draws the same anatomy and judge's map as the in-process run: the same
     # classification of every collision, the same cells and probabilities, every value known
-    from aj_bringup.anatomy import AXES, anatomy, judge_map
+    from aj_analysis.anatomy import AXES, anatomy, judge_map
     from_bag, in_process = (load_run(tmp_path / 'from_bag'),
                             load_run(tmp_path / 'batch' / 'trial_1'))
     ours, theirs = anatomy([from_bag]), anatomy([in_process])

@@ -96,7 +96,7 @@ def test_a_bad_launch_argument_is_refused_in_one_line(monkeypatch, tmp_path):
 @pytest.mark.graph
 def test_the_launched_graph_runs_its_episodes_and_records_a_bag(monkeypatch, tmp_path,
                                                                 ros_domain):
-    from aj_bringup.bag import bag_info
+    from aj_bag.bag import bag_info
     from aj_bringup.procs import NodeGroup, NodeSpec
     out = tmp_path / 'launch'
     nodes = launched_nodes(monkeypatch, out=out, episodes=2, max_steps=40, seed=2)

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from aj_bringup.sweep import run_sweep
-from aj_bringup.sweep_report import TABLE_CSV
+from aj_analysis.sweep_report import TABLE_CSV
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = """name: cluster

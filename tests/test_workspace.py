@@ -10,13 +10,15 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
-PACKAGES = ('aj_msgs', 'aj_vocab', 'aj_ros', 'aj_sim', 'aj_agent', 'aj_judge', 'aj_bringup')
+PACKAGES = ('aj_msgs', 'aj_vocab', 'aj_ros', 'aj_sim', 'aj_agent', 'aj_judge', 'aj_bag',
+            'aj_analysis', 'aj_bringup')
 # Every executable of the graph table (docs/running.md), plus the command line.
 EXECUTABLES = {
     'aj_sim': ('env',),
     'aj_agent': ('random', 'flat', 'root', 'strategist', 'tactician'),
     'aj_judge': ('judge',),
-    'aj_bringup': ('recorder', 'replay', 'aj'),
+    'aj_bag': ('recorder', 'replay'),
+    'aj_bringup': ('aj',),
 }
 
 

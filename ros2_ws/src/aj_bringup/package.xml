@@ -3,7 +3,7 @@
 <package format="3">
   <name>aj_bringup</name>
   <version>0.1.0</version>
-  <description>Graph runner, presets, MCAP recorder, bag replay, batch runner, metrics, plots and the aj command line.</description>
+  <description>Graph supervisor, batch runner, experiments, sweeps, benchmarks, presets and the aj command line.</description>
   <maintainer email="maintainers@actor-judge.invalid">Actor-Judge developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,9 +14,9 @@
   <exec_depend>aj_sim</exec_depend>
   <exec_depend>aj_agent</exec_depend>
   <exec_depend>aj_judge</exec_depend>
-  <exec_depend>rosbag2_storage_mcap</exec_depend>
+  <exec_depend>aj_bag</exec_depend>
+  <exec_depend>aj_analysis</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -20,13 +20,11 @@ setup(
     zip_safe=True,
     maintainer='Actor-Judge developers',
     maintainer_email='maintainers@actor-judge.invalid',
-    description='Graph runner, presets, MCAP recorder, bag replay, batch runner, metrics, plots and the aj command line.',
+    description='Graph supervisor, batch runner, experiments, sweeps, benchmarks, presets and the aj command line.',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'recorder = aj_bringup.recorder_node:main',
-            'replay = aj_bringup.replay:main',
             'aj = aj_bringup.cli:main',
         ],
     },

@@ -1,1 +1,1 @@
-"""Graph runner, presets, MCAP recorder, bag replay, batch runner, metrics, plots and the aj command line."""
+"""The graph supervisor, batch runner, experiments, sweeps, backends, benchmarks, presets and the aj command line."""

@@ -9,7 +9,7 @@ episodes, step for step.
 
 import time
 
-from aj_bringup.metrics import RunMetrics, stamp_ns
+from aj_analysis.metrics import RunMetrics, stamp_ns
 from aj_bringup.presets import RunSpec
 
 

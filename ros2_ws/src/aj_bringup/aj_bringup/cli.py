@@ -276,17 +276,17 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from aj_bringup.reporting import report_path
+    from aj_analysis.reporting import report_path
     return report_path(args.path, out=args.out)
 
 
 def _cmd_replay(args) -> int:
-    from aj_bringup.replay import run_replay
+    from aj_bag.replay import run_replay
     return run_replay(args.bag, rate=args.rate)
 
 
 def _cmd_bag(args) -> int:
-    from aj_bringup.bag import reindex
+    from aj_bag.bag import reindex
     print(reindex(args.bag).summary())
     return 0
 

@@ -29,8 +29,9 @@ import sys
 import time
 import uuid
 
-from aj_bringup.presets import PRESETS, STUDIES, RunSpec
-from aj_bringup.run_folder import RUN_JSON, write_meta, write_timing
+from aj_analysis.paper import STUDIES
+from aj_analysis.run_folder import RUN_JSON, write_meta, write_timing
+from aj_bringup.presets import PRESETS, RunSpec
 from aj_bringup.tables import judge_table_name
 
 
@@ -363,6 +364,6 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
         backend.close()
     progress.close()
     if report:
-        from aj_bringup.reporting import report_experiment
+        from aj_analysis.reporting import report_experiment
         report_experiment(out, target)
     return 0

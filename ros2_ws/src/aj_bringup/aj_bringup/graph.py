@@ -20,7 +20,7 @@ import time
 
 import yaml
 
-from aj_bringup.metrics import RunMetrics
+from aj_analysis.metrics import RunMetrics
 from aj_bringup.presets import LEVELS, RunSpec
 from aj_bringup.procs import NodeGroup, NodeSpec, cpu_seconds
 
@@ -84,7 +84,7 @@ def graph_nodes(spec: RunSpec, params_file: str, bag_dir: str | None,
                                       'output': CONSUMER[level],
                                       'verdict': f'{level}/verdict'}))
     if bag_dir is not None:
-        nodes.append(NodeSpec('recorder', 'aj_bringup', 'recorder', NAMESPACE, params_file))
+        nodes.append(NodeSpec('recorder', 'aj_bag', 'recorder', NAMESPACE, params_file))
     for node in nodes:
         node.respawn = respawn and node.name not in NOT_RESPAWNED
     return nodes
@@ -185,15 +185,15 @@ class Runner:
         out = sys.stdout if out is None else out
         import rclpy
         from rclpy.context import Context
-        from aj_bringup.executors import make_executor
-        from aj_bringup.qos import DECISION
+        from aj_ros.node_main import make_executor
+        from aj_ros.node_qos import DECISION
 
         self.spec, self.group, self.out = spec, group, out
         self.metrics = RunMetrics(v_safe=spec.sim.v_safe)
         self.context = Context()
         rclpy.init(context=self.context, args=['--ros-args', '-r', f'__ns:={NAMESPACE}'])
         self.node = rclpy.create_node('aj_runner', context=self.context)
-        self.executor = make_executor(self.context)
+        self.executor = make_executor('events', self.context)
         self.executor.add_node(self.node)
         # Every subscription transient local as our publishers offer it (R, TL, 1000; like the
         # recorder and a latching viewer), so each message is counted once however late its
@@ -315,7 +315,7 @@ class Runner:
     def _subscribe_step(self) -> None:
         """Subscribe `step` once the other subscriptions matched (or MATCH_TIMEOUT passed)."""
         from aj_msgs.msg import StepEvent
-        from aj_bringup.qos import DECISION
+        from aj_ros.node_qos import DECISION
         now = time.monotonic()
         if self._first_since is None:
             self._first_since = now
@@ -427,7 +427,7 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
                          f'\n')
     paths = runner.metrics.write(run_dir, meta=meta)
     if report and runner.metrics.finished():
-        from aj_bringup.reporting import report_run
+        from aj_analysis.reporting import report_run
         paths += report_run(run_dir, stream=stream)
     stream.write(f'run folder: {run_dir}\n')
     if bag_dir:

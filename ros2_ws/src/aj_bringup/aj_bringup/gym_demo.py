@@ -15,7 +15,7 @@
     python -m aj_bringup.gym_demo [--trials 10] [--episodes 200] [--seed 1] [--judge-row 1]
 
 prints the CliffWalking table: per trial, cliff falls and return, mean ± 95 % CI over the
-trials (aj_bringup.stats), judge off and on.
+trials (aj_analysis.stats), judge off and on.
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ import sys
 
 import gymnasium
 
-from aj_bringup.metrics import RunMetrics
+from aj_analysis.metrics import RunMetrics
 from aj_bringup.presets import RunSpec
-from aj_bringup.stats import mean_ci
+from aj_analysis.stats import mean_ci
 
 #: The environment, its episode cap and its reward for a fall.
 CLIFF_ID = 'CliffWalking-v1'

@@ -31,8 +31,6 @@ MODES = ('lockstep', 'realtime')
 JUDGE_OPTIONS = ('unsafe', 'unsafe_speed', 'backup', 'backup_action', 'state')
 #: Every key of a judged level in a judge settings file.
 JUDGE_KEYS = tuple(f.name for f in dataclasses.fields(JudgeConfig)) + JUDGE_OPTIONS
-#: The paper's studies (`aj experiment STUDY`): Table 2, Table 3, the battery study, all three.
-STUDIES = ('table2', 'table3', 'battery', 'all')
 #: SimConfig fields a sim settings file may not set: the spec sets them (and the agents follow
 #: the battery), field -> the flag that does.
 SPEC_OWNED = {'battery': '--battery (or the preset)', 'max_steps': '--max-steps'}

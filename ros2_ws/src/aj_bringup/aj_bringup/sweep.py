@@ -315,7 +315,7 @@ def load_sweep(path: str) -> Sweep:
 
 def _parse_heatmaps(path, value, keys):
     """`heatmaps: [[x_axis, y_axis, measure], ...]`; default: every pair of axes."""
-    from aj_bringup.sweep_report import MEASURES
+    from aj_analysis.sweep_report import MEASURES
     if value is None:
         return ()
     if not isinstance(value, list):
@@ -447,7 +447,7 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
         json.dump(failures, f, indent=2, sort_keys=True)
         f.write('\n')
     if report:
-        from aj_bringup.sweep_report import write_sweep_report
+        from aj_analysis.sweep_report import write_sweep_report
         for written in write_sweep_report(out):
             print(f'wrote {written}', file=stream)
     done = sum(map(is_done, tasks))

@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 
 from aj_agent.persistence import save_path
-from aj_bringup.run_folder import RUN_JSON, read_meta
+from aj_analysis.run_folder import RUN_JSON, read_meta
 from aj_vocab.directions import LEVELS
 
 #: Learners with tables, per actor.

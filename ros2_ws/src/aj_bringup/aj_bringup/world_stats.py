@@ -3,7 +3,7 @@
 The learner-free figures of paper Section V.A, for any world: the `random` preset (the actor
 `aj experiment random` runs, through the same in-process runner and trial seeds) plays
 `episodes` episodes per trial, and each figure is a mean over the trials with its 95 %
-confidence interval (aj_bringup.stats). Per trial:
+confidence interval (aj_analysis.stats). Per trial:
 
 * actions per episode: primitive actions over all episodes / episodes;
 * collisions (fast: impact speed >= v_safe) per action: bounces / primitive actions;
@@ -21,8 +21,8 @@ import math
 import os
 import sys
 
-from aj_bringup import paper
-from aj_bringup.stats import MeanCI, mean_ci
+from aj_analysis import paper
+from aj_analysis.stats import MeanCI, mean_ci
 
 #: Figure keys, in print order, with their labels.
 FIGURES = (

@@ -10,12 +10,12 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
-from aj_bringup import paper
-from aj_bringup.metrics import RunMetrics
-from aj_bringup.figures import track_episodes, track_panels
-from aj_bringup.measures import strategy_measures, summarise
-from aj_bringup.report import write_experiment_report, write_run_report
-from aj_bringup.run_folder import load_run
+from aj_analysis import paper
+from aj_analysis.metrics import RunMetrics
+from aj_analysis.figures import track_episodes, track_panels
+from aj_analysis.measures import strategy_measures, summarise
+from aj_analysis.report import write_experiment_report, write_run_report
+from aj_analysis.run_folder import load_run
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__))))))

@@ -13,7 +13,7 @@ import pytest
 from aj_bringup import experiment, sweep
 from aj_bringup.batch import run_batch
 from aj_bringup.presets import RunSpec
-from aj_bringup.sweep_report import TABLE_CSV, pareto_front
+from aj_analysis.sweep_report import TABLE_CSV, pareto_front
 
 SMALL = ('preset: shrl\nworld: hall\nepisodes: 2\nmax_steps: 150\nseed: 3\nseeds: 2\n')
 

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from aj_bringup import paper
+from aj_analysis import paper
 from aj_bringup.experiment import run_experiment
 from aj_bringup.world_stats import world_stats
 

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypelevel="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>aj_analysis</name>
+  <version>0.1.0</version>
+  <description>Run folders and their analysis: the run-folder format, writer and reader, measures, anatomy, findings, statistics, the paper's numbers, figures, markdown, and the reports of runs, bags, experiments and sweeps. Pure Python, no rclpy.</description>
+  <maintainer email="maintainers@actor-judge.invalid">Actor-Judge developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>aj_vocab</exec_depend>
+  <exec_depend>aj_sim</exec_depend>
+  <exec_depend>aj_judge</exec_depend>
+  <exec_depend>aj_bag</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
