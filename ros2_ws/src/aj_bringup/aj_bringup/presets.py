@@ -31,8 +31,6 @@ MODES = ('lockstep', 'realtime')
 JUDGE_OPTIONS = ('unsafe', 'unsafe_speed', 'backup', 'backup_action', 'state')
 #: Every key of a judged level in a judge settings file.
 JUDGE_KEYS = tuple(f.name for f in dataclasses.fields(JudgeConfig)) + JUDGE_OPTIONS
-#: The paper's studies (`aj experiment STUDY`): Table 2, Table 3, the battery study, all three.
-STUDIES = ('table2', 'table3', 'battery', 'all')
 #: SimConfig fields a sim settings file may not set: the spec sets them (and the agents follow
 #: the battery), field -> the flag that does.
 SPEC_OWNED = {'battery': '--battery (or the preset)', 'max_steps': '--max-steps'}
@@ -202,8 +200,9 @@ class RunSpec:
         """The env's SimConfig of this run: the sim settings file over the world's physics over
         the defaults, with the spec's battery and step cap."""
         from aj_sim.config import SimConfig
-        overrides = dict(self.world_physics)
-        overrides.update(self.sim_settings, battery=self.battery_on)
+        from aj_sim.world import run_physics
+        overrides = run_physics(self.world_path, self.sim_settings)
+        overrides['battery'] = self.battery_on
         if self.max_steps is not None:
             overrides['max_steps'] = self.max_steps
         return SimConfig(**overrides)

@@ -249,6 +249,12 @@ def _physics(value, fail) -> tuple:
     return tuple(sorted((key, getattr(config, key)) for key in value))
 
 
+def run_physics(world, settings=None) -> dict:
+    """The SimConfig fields a run in `world` (file or shipped name) sets: a sim settings
+    mapping (`--sim-config`) over the world's own `physics` (over the SimConfig defaults)."""
+    return {**world_physics(world), **dict(settings or {})}
+
+
 def world_physics(path) -> dict:
     """The `physics` of a world file (or shipped world name) as a dict ({} without one), read
     without the rest of the world's checks (`load_world` makes those); WorldError naming the
