@@ -16,6 +16,7 @@ import pytest
 from aj_bringup import graph
 from aj_bringup.batch import make_env, run_batch
 from aj_bringup.presets import RunSpec
+from aj_sim.world import world_path
 from graphkit import graph_equals_batch, refuses_settings_file
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -113,7 +114,8 @@ def test_a_world_s_physics_is_under_the_sim_settings_file(tmp_path, world_with_p
     assert (spec.sim.drag, spec.sim.restitution) == (0.198, 0.3)
     assert make_env(spec).config.drag == 0.198
     assert spec.meta()['world_physics'] == {'drag': 0.198, 'restitution': 0.3}
-    assert 'world_physics' not in RunSpec(preset='random').meta()
+    hall = str(world_path('hall'))  # a world without physics of its own
+    assert 'world_physics' not in RunSpec(preset='random', world=hall).meta()
     over = tmp_path / 'over.yaml'
     over.write_text('restitution: 0.5\n')
     both = RunSpec(preset='random', world=world_with_physics, sim_config=str(over))
