@@ -80,7 +80,7 @@ class RunSpec:
     judge_row: int = 1
     #: Battery model on; None keeps the preset's choice.
     battery: Optional[bool] = None
-    #: World file (YAML); None is the default building.
+    #: World file (YAML); None is the default world (aj_sim.world.DEFAULT_WORLD).
     world: Optional[str] = None
     #: Episode step cap [command intervals]; None keeps the env's default.
     max_steps: Optional[int] = None

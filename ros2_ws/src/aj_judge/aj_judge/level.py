@@ -26,7 +26,7 @@ root        battery_depleted constant        RECHARGE_OPTION = 1
 ``brake`` is the primitive-level default, the UAV's fight-or-flight reflex: thrust against the
 larger component of the velocity at the tick (the step event carries it) when the speed is at
 least ``brake_speed`` (0.3 m/s), else against the active strategy (as ``opposite_option``).
-Measured on the default building (3 seeds x 40 episodes, shrl): against ``opposite_option``,
+Measured in the building (3 seeds x 40 episodes, shrl): against ``opposite_option``,
 whose backup keeps accelerating the UAV backwards into the wall behind it, ``brake`` had 30 %
 fewer collisions and 6x fewer fast ones (docs/design-notes.md, "Backup actions"). With no
 velocity to brake and no direction to oppose (nearly still under RECHARGE or NO_OPTION) the

@@ -1,5 +1,5 @@
 # Table 3 extended: the tactician judge's forgiveness phi against its punishment rho, j0 0.95
-# (Table 3 row 1 elsewhere), 10 seeds a point, on the default building, as the paper's runs.
+# (Table 3 row 1 elsewhere), 10 seeds a point, in the default world (calibrated, docs/worlds.md).
 # aj sweep ros2_ws/src/aj_bringup/config/sweeps/phi_rho.yaml --out runs/sweep_phi_rho
 name: phi_rho
 preset: shrl
