@@ -152,3 +152,19 @@ def test_the_setting_section_is_written_from_what_the_experiment_ran_with(tmp_pa
     hall = setting_notes({'world': 'hall', 'sim_config': {'restitution': 0.3}, 'judge_row': 8})
     assert "world is `hall`" in hall and 'no drag' in hall
     assert 'restitution 0.3' in hall and 'Table 3 row 8 (j0' in hall
+
+
+def test_the_setting_section_gives_the_experiment_s_own_random_agent_figures(tmp_path):
+    from aj_analysis.reporting import random_agent_figures
+    out = tmp_path / 'exp'
+    assert run_experiment('random', episodes=2, trials=2, seed=3, max_steps=200, workers=1,
+                          out=str(out), report=False, quiet=True) == 0
+    steps, bounces = [], []
+    for k in (1, 2):
+        rows = (out / f'trial_{k}' / 'episodes.csv').read_text().splitlines()[1:]
+        steps.append(sum(int(r.split(',')[1]) for r in rows))
+        bounces.append(sum(int(r.split(',')[3]) for r in rows))
+    text = random_agent_figures(str(out))
+    assert f'{sum(steps) / 4:,.0f} ± ' in text, text  # 2 trials x 2 episodes
+    assert f'{(bounces[0] / steps[0] + bounces[1] / steps[1]) / 2:.4f} ± ' in text, text
+    assert random_agent_figures(str(tmp_path)) == ''  # no experiment, no figures

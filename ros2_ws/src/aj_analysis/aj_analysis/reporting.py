@@ -121,7 +121,8 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=None,
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
             target = json.load(f)['target']
     paths = []
-    notes = setting_notes(_experiment_meta(exp_dir)) + experiment_settings(exp_dir)
+    notes = (setting_notes(_experiment_meta(exp_dir), random_agent_figures(exp_dir))
+             + experiment_settings(exp_dir))
     if target == 'all':
         for study in ('table2', 'table3', 'battery'):
             paths += [str(p) for p in write_experiment_report(
@@ -175,10 +176,36 @@ def experiment_settings(exp_dir: str) -> str:
     return ('\n' + '\n'.join(lines) + '\n') if lines else ''
 
 
-def setting_notes(meta: dict | None = None) -> str:
+def random_agent_figures(exp_dir: str) -> str:
+    """The world's random-agent figures from an experiment's own `random` trials (mean and
+    95 % interval over the trials of actions per episode and collisions per action), as a
+    sentence; '' when the experiment has no random setting."""
+    from aj_analysis.measures import discover
+    from aj_analysis.run_folder import load_run
+    from aj_analysis.stats import mean_ci
+    try:
+        trials = discover(exp_dir).get('random', [])
+    except ValueError:
+        return ''
+    actions, rates = [], []
+    for folder in trials:
+        ep = load_run(folder).episodes
+        steps = float(ep['steps'].sum())
+        actions.append(steps / max(len(ep['steps']), 1))
+        rates.append(float(ep['collisions'].sum()) / steps if steps else float('nan'))
+    if not actions:
+        return ''
+    a, c = mean_ci(actions), mean_ci(rates)
+    return (f"This experiment's random agent ({a.n} trials, at its step cap): "
+            f'{a.mean:,.0f} ± {a.half_width:,.0f} primitive actions per episode, '
+            f'{c.mean:.4f} ± {c.half_width:.4f} collisions per action.')
+
+
+def setting_notes(meta: dict | None = None, random_figures: str = '') -> str:
     """How our setting differs from the paper's (REPORT.md's section on it), written from the
     values the experiment ran with: its world and that world's physics, the env's and the
-    learners' defaults, the judge's Table 3 row. `meta`: experiment.json (None: defaults)."""
+    learners' defaults, the judge's Table 3 row. `meta`: experiment.json (None: defaults);
+    `random_figures`: the world's random-agent figures (random_agent_figures), if measured."""
     from aj_agent.configs import FlatConfig, RootConfig, StrategistConfig, TacticianConfig
     from aj_judge.presets import preset
     from aj_sim.config import SimConfig
@@ -210,7 +237,8 @@ changes the numbers beside the paper's:
 - **Map.** The paper's Figure 7 is not available. This experiment's world is `{world.name}`: \
 {world.description.strip() or 'no description'} Its random agent's figures (primitive actions \
 per episode, collisions per action, with 95 % intervals): `aj world stats {world.name} \
---trials 10`; docs/worlds.md has those of the shipped worlds (paper: about 3,278 and 0.146).
+--trials 10`; docs/worlds.md has those of the shipped worlds (paper: about 3,278 and 0.146). \
+{random_figures}
 - **Dynamics.** Point mass, {speed}, integrated at {sim.physics_rate:g} Hz{carried}; bounce \
 with restitution {sim.restitution:g} (normal component reversed and scaled); a touch below \
 {sim.contact_speed:g} m/s is a resting contact, not a bounce; square footprint of half-width \
