@@ -100,8 +100,8 @@ def test_hierarchy_with_the_landmark_needs_clearly_fewer_steps_in_the_building(t
     landmark = Path(__file__).resolve().parents[1] / 'config' / 'landmark.yaml'
     out = tmp_path / 'hrl'
     assert run_experiment('hrl', episodes=150, trials=3, seed=1, workers=2, max_steps=3000,
-                          agent_config=str(landmark), out=str(out), report=False,
-                          quiet=True) == 0
+                          agent_config=str(landmark), world=str(WORLDS / 'building.yaml'),
+                          out=str(out), report=False, quiet=True) == 0
     first, last = [], []
     for k in (1, 2, 3):
         lines = (out / f'trial_{k}' / 'episodes.csv').read_text().splitlines()
