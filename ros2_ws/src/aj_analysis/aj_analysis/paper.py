@@ -1,6 +1,6 @@
 """The paper's published numbers (Section V) as data, for the reports to put beside ours.
 
-Every number is copied from /work/shared/paper/actor-judge-method.md, Section V. Measure keys
+Every number is copied from the paper (The Actor-Judge Method, Section V). Measure keys
 are those of :mod:`aj_analysis.measures` (``MEASURES``):
 
 * ``return``: average return per episode, averaged over trials;
