@@ -111,11 +111,11 @@ def _alive(pid: int) -> bool:
     return stat.rsplit(')', 1)[1].split()[0] != 'Z'
 
 
-@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='parent-death signal: Linux')
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGKILL])
 def test_no_pool_worker_outlives_a_killed_experiment(sig):
     """The local pool's workers die with the process that started them (a killed `aj
-    experiment` or `aj sweep` leaves no trial computing on; resume redoes it)."""
+    experiment` or `aj sweep` leaves no trial computing on; resume redoes it). Linux, as the
+    project: the kernel's parent-death signal."""
     code = ('import time\nfrom aj_bringup.backends import run_unordered\n'
             'list(run_unordered(time.sleep, [120, 120], 2))\n')
     # stderr: the killed pool's resource tracker warns of the semaphores it cleans up
