@@ -1,16 +1,14 @@
 """Point-mass UAV dynamics with swept collisions and bounces (paper Section IV.A).
 
-The UAV is a point mass m pushed by a force f along the commanded direction for the whole
-command interval: acceleration a = f / m (0.5952 m/s^2 by default), minus k v with linear air
-drag k = `drag` (0 by default). The speed (vector norm) is clamped at v_max after the drag is
-applied; with drag the speed tends to f / (m k) and never exceeds it, so the clamp is a safety
-bound that acts only where f / (m k) > v_max.
+A point mass m pushed by a force f along the commanded direction for the whole command
+interval: acceleration a = f / m minus k v (linear air drag k = `drag`). The speed is clamped at
+v_max after the drag; with drag it tends to f / (m k): the clamp acts only if that is > v_max.
 
 Collision model. The footprint is an axis-aligned square of half-width `body_radius`; every wall
-(and the implicit border walls) is inflated by that half-width, so the footprint overlaps a wall
-iff its centre is inside the inflated rectangle (configuration space). The centre's path is
-tested continuously (swept) against the open inflated rectangles, so the UAV never passes
-through a wall, whatever its speed and step size; touching a face is allowed.
+(and the border) is inflated by that half-width, so the footprint overlaps a wall iff its
+centre is inside the inflated rectangle. The centre's path is tested swept against the open
+inflated rectangles: the UAV never passes through a wall, whatever its speed and step size
+(touching a face is allowed).
 
 At a contact the normal velocity component v_n (towards the wall) decides:
 - bounce (v_n > contact_speed): the normal component is reversed and scaled by `restitution`,
@@ -31,14 +29,13 @@ Integrators (`SimConfig.integrator`):
   v_max, then the exact speed-clamped motion (the velocity turns towards the thrust at constant
   speed; closed form below), exact wall-contact times. Needs drag = 0.
 
-Broad phase: at the start of an interval only the walls whose inflated box meets the box the
-UAV can reach in the interval (v_max * T_i around it) are kept; within the interval a "free
-box" (an axis-aligned box around the UAV that meets no inflated wall) lets a substep skip all
-wall tests while the UAV stays inside it. The inner loop uses plain floats, no numpy.
+Broad phase: an interval keeps only the walls whose inflated box meets the box the UAV can
+reach in it (v_max * T_i around it); a "free box" around the UAV that meets no inflated wall
+lets a substep skip every wall test while the UAV stays inside it. Plain floats, no numpy.
 
-The substep integrator also runs in C (dynamics_kernel.c, loaded by native.py), with the same
-operations in the same order: trajectories are bit-identical, about ten times faster. The
-Python methods below are the reference; AJ_NATIVE=0 runs them.
+The substep integrator also runs in C (dynamics_kernel.c, loaded by native.py), the same
+operations in the same order (bit-identical trajectories); the Python methods below are the
+reference, AJ_NATIVE=0 runs them (speeds: docs/benchmarks.md).
 """
 
 import ctypes
