@@ -195,10 +195,10 @@ class RunSpec:
         from aj_sim.world import world_physics
         return world_physics(self.world_path)
 
-    @property
+    @functools.cached_property
     def sim(self):
         """The env's SimConfig of this run: the sim settings file over the world's physics over
-        the defaults, with the spec's battery and step cap."""
+        the defaults, with the spec's battery and step cap (built once per spec)."""
         from aj_sim.config import SimConfig
         from aj_sim.world import run_physics
         overrides = run_physics(self.world_path, self.sim_settings)
