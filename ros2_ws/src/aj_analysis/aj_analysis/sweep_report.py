@@ -156,6 +156,10 @@ def _label(value) -> str:
 def _levels(values: list, bins: int = 6):
     """The categories of an axis on a heatmap: its distinct values, or for more than `bins`
     distinct numbers (a sampled axis) `bins` equal-width bins labelled by their centres."""
+    if any(isinstance(v, (list, dict)) for v in values):  # e.g. bin edges: one category each
+        keys = [json.dumps(v, sort_keys=True) for v in values]
+        distinct = sorted(set(keys))
+        return distinct, [distinct.index(k) for k in keys]
     distinct = sorted(set(values), key=lambda v: (str(type(v)), v))
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in distinct)
     if len(distinct) <= bins or not numeric:
@@ -279,7 +283,8 @@ def _markdown(data: dict, axes: list, rows: list, figures: list, front: list) ->
 
 def write_sweep_report(sweep_dir, out=None) -> list:
     """Write the table, figures and SWEEP.md of a sweep folder (into `out` if given);
-    the paths written."""
+    the paths written. Heatmaps: the spec's, else every pair of axes (none for a tune, whose
+    settings are compared in its TUNE.md)."""
     root = Path(sweep_dir)
     out = Path(out) if out else root
     out.mkdir(parents=True, exist_ok=True)
@@ -291,7 +296,7 @@ def write_sweep_report(sweep_dir, out=None) -> list:
     figures = []
     if any(r['status'] == 'done' for r in rows):
         pairs = [tuple(h) for h in data.get('heatmaps') or []]
-        if not pairs:
+        if not pairs and 'tune' not in data['spec']:  # a tune's many axes: its table instead
             pairs = [(x, y, m) for i, x in enumerate(axes) for y in axes[i + 1:]
                      for m in HEATMAP_MEASURES]
         figures = [heatmap(rows, x, y, m, out) for x, y, m in pairs]

@@ -1,4 +1,5 @@
-"""The `aj` command line: run the graph, run experiments in-process, report, replay, bench.
+"""The `aj` command line: run the graph, run experiments, sweeps and tunes in-process, report,
+replay, bench.
 
     aj run [PRESET] [--episodes N] [--seed S] [--judge LEVEL=on|off]... [--judge-preset ROW]
            [--mode lockstep|realtime] [--rtf X] [--world WORLD] [--battery]
@@ -9,6 +10,9 @@
            [--judge-config FILE] [--out DIR] [--cluster local:N|tcp://HOST:PORT] [--save-tables]
            [--load-tables DIR] [--greedy] [--freeze]
     aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
+    aj tune flat|hrl [--space FILE] [--seeds 1-5] [--budget N] [--sampler grid|random|lhs|tpe]
+           [--sampler-seed S] [--batch B] [--world WORLD] [--episodes E] [--max-steps M]
+           [--last L] [--agent-config FILE] [--out DIR] [--workers W] [--cluster ...]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
     aj bag reindex BAG
@@ -202,6 +206,29 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument('--workers', type=_positive_int, default=None)
     swp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
 
+    tune = sub.add_parser('tune', help="search a learner's open settings for its best return")
+    tune.add_argument('learner', choices=('flat', 'hrl'), metavar='flat|hrl')
+    tune.add_argument('--space', type=_existing_file, default=None, metavar='FILE',
+                      help='search space (default: the shipped config/tune/LEARNER.yaml)')
+    tune.add_argument('--seeds', default='1-5', metavar='FIRST-LAST',
+                      help='tuning seeds (default 1-5)')
+    tune.add_argument('--budget', type=_positive_int, default=16,
+                      help='settings tried, the base included (default 16)')
+    tune.add_argument('--sampler', choices=('grid', 'random', 'lhs', 'tpe'), default='lhs')
+    tune.add_argument('--sampler-seed', type=_seed, default=0)
+    tune.add_argument('--batch', type=_positive_int, default=4,
+                      help='settings per round of the tpe sampler (default 4)')
+    tune.add_argument('--world', type=_world, default=None, metavar='WORLD')
+    tune.add_argument('--episodes', type=_positive_int, default=150)
+    tune.add_argument('--max-steps', type=_positive_int, default=None)
+    tune.add_argument('--last', type=_positive_int, default=30,
+                      help='episodes at the end whose mean return is the score (default 30)')
+    tune.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
+                      help='the base settings searched around (default: the defaults)')
+    tune.add_argument('--out', default=None, help='tune folder (default: runs/tune_LEARNER)')
+    tune.add_argument('--workers', type=_positive_int, default=None)
+    tune.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
+
     rep = sub.add_parser('report', help='tables and figures of a bag, a run or an experiment')
     rep.add_argument('path', type=_existing_path, metavar='PATH')
     rep.add_argument('--out', default=None)
@@ -275,6 +302,15 @@ def _cmd_sweep(args) -> int:
     return run_sweep(args.spec, out=args.out, workers=args.workers, cluster=args.cluster)
 
 
+def _cmd_tune(args) -> int:
+    from aj_bringup.tune import run_tune
+    return run_tune(args.learner, space=args.space, seeds=args.seeds, budget=args.budget,
+                    sampler=args.sampler, sampler_seed=args.sampler_seed, batch=args.batch,
+                    world=args.world, episodes=args.episodes, max_steps=args.max_steps,
+                    last=args.last, agent_config=args.agent_config, out=args.out,
+                    workers=args.workers, cluster=args.cluster)
+
+
 def _cmd_report(args) -> int:
     from aj_analysis.reporting import report_path
     return report_path(args.path, out=args.out)
@@ -304,6 +340,7 @@ def _cmd_world(args) -> int:
 
 
 COMMANDS = {'run': _cmd_run, 'experiment': _cmd_experiment, 'sweep': _cmd_sweep,
+            'tune': _cmd_tune,
             'report': _cmd_report,
             'replay': _cmd_replay, 'bag': _cmd_bag, 'bench': _cmd_bench, 'world': _cmd_world}
 

@@ -405,12 +405,50 @@ def default_out(name: str) -> str:
     return os.path.join('runs', f'{stamp}_sweep_{name}')
 
 
+def run_tasks(tasks: list, backend, progress) -> list:
+    """Run the trials not yet done on `backend`, ticking `progress`; the failures, each
+    {point, trial, seed, error}. KeyboardInterrupt passes through (the finished trials stay)."""
+    from aj_bringup.experiment import cost, is_done
+    todo = sorted((task for task in tasks if not is_done(task)), key=lambda t: -cost(t))
+    failures = []
+    for task, steps, error in backend.map_unordered(attempt, todo):
+        if error is None:
+            progress.update(steps)
+        else:
+            failures.append({'point': task.setting, 'trial': task.trial,
+                             'seed': task.spec.seed, 'error': error})
+            progress.fail()
+    return failures
+
+
+def write_failures(out: str, failures: list) -> None:
+    failures = sorted(failures, key=lambda f: (f['point'], f['trial']))
+    with open(os.path.join(out, FAILURES_JSON), 'w') as f:
+        json.dump(failures, f, indent=2, sort_keys=True)
+        f.write('\n')
+
+
+def open_backend(cluster, workers, todo: int):
+    """The backend of a sweep with `todo` trials left (aj_bringup.backends.make_backend)."""
+    from aj_bringup.backends import make_backend
+    return make_backend(cluster, max(1, min(workers or os.cpu_count() or 1, todo or 1)))
+
+
+def failure_summary(what: str, done: int, total: int, failures: list) -> tuple:
+    """(exit status, summary line) at the end of a sweep or tune."""
+    summary = f'{what}: {done}/{total} trials done, {len(failures)} failed'
+    if not failures:
+        return 0, summary
+    first = min(failures, key=lambda f: (f['point'], f['trial']))
+    return 1, (f'{summary}; first: {first["point"]} trial {first["trial"]}: '
+               f'{first["error"].splitlines()[-1]} (all in {FAILURES_JSON})')
+
+
 def run_sweep(path: str, out: str | None = None, workers: int | None = None,
               cluster: str | None = None, quiet: bool = False, report: bool = True) -> int:
     """Run (or resume) a sweep, then write its table, figures and SWEEP.md; the exit status
     (0, 1 if a trial failed, 130 if interrupted)."""
-    from aj_bringup.backends import make_backend
-    from aj_bringup.experiment import Progress, check_resumable, cost, interrupted, is_done
+    from aj_bringup.experiment import Progress, check_resumable, interrupted, is_done
     sweep = load_sweep(path)
     out = os.path.abspath(out or default_out(sweep.name))
     check_folder(out, sweep)
@@ -418,44 +456,28 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
     for task in tasks:
         if is_done(task):
             check_resumable(task)
-    todo = [task for task in tasks if not is_done(task)]
-    todo.sort(key=lambda t: -cost(t))
-    backend = make_backend(cluster, max(1, min(workers or os.cpu_count() or 1, len(todo) or 1)))
+    done_before = sum(map(is_done, tasks))
+    backend = open_backend(cluster, workers, len(tasks) - done_before)
     stream = open(os.devnull, 'w') if quiet else sys.stderr
-    failures = []
     try:
         write_sweep_json(out, sweep)
         print(f'sweep {sweep.name}: {len(sweep.points)} points x {sweep.seeds} seeds = '
-              f'{len(tasks)} trials ({len(tasks) - len(todo)} already done), {backend.name}, '
+              f'{len(tasks)} trials ({done_before} already done), {backend.name}, '
               f'output {out}', file=stream)
-        progress = Progress(len(tasks), len(tasks) - len(todo), backend.workers, stream=stream)
-        for task, steps, error in backend.map_unordered(attempt, todo):
-            if error is None:
-                progress.update(steps)
-            else:
-                failures.append({'point': task.setting, 'trial': task.trial,
-                                 'seed': task.spec.seed, 'error': error})
-                progress.fail()
+        progress = Progress(len(tasks), done_before, backend.workers, stream=stream)
+        failures = run_tasks(tasks, backend, progress)
     except KeyboardInterrupt:
         print(file=sys.stderr)
         return interrupted(sum(map(is_done, tasks)), len(tasks), out)
     finally:
         backend.close()
     progress.close()
-    failures.sort(key=lambda f: (f['point'], f['trial']))
-    with open(os.path.join(out, FAILURES_JSON), 'w') as f:
-        json.dump(failures, f, indent=2, sort_keys=True)
-        f.write('\n')
+    write_failures(out, failures)
     if report:
         from aj_analysis.sweep_report import write_sweep_report
         for written in write_sweep_report(out):
             print(f'wrote {written}', file=stream)
-    done = sum(map(is_done, tasks))
-    summary = f'sweep {sweep.name}: {done}/{len(tasks)} trials done, {len(failures)} failed'
-    if failures:
-        first = failures[0]
-        print(f'{summary}; first: {first["point"]} trial {first["trial"]}: '
-              f'{first["error"].splitlines()[-1]} (all in {FAILURES_JSON})', file=sys.stderr)
-        return 1
-    print(summary, file=stream)
-    return 0
+    status, summary = failure_summary(f'sweep {sweep.name}', sum(map(is_done, tasks)),
+                                      len(tasks), failures)
+    print(summary, file=sys.stderr if status else stream)
+    return status
