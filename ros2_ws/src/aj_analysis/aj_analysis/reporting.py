@@ -274,8 +274,11 @@ def report_path(path: str, out: str | None = None, stream=None) -> int:
     """Dispatch `aj report PATH` on what PATH is."""
     stream = sys.stdout if stream is None else stream
     from aj_analysis.sweep_report import is_sweep, write_sweep_report
+    from aj_analysis.tune_report import is_tune, write_tune_report
     if is_sweep(path):
         paths = write_sweep_report(path, out)
+        if is_tune(path):
+            paths += write_tune_report(path, out)
     elif is_bag(path):
         paths = report_bag(path, out, stream)
     elif is_run_folder(path):
@@ -285,7 +288,7 @@ def report_path(path: str, out: str | None = None, stream=None) -> int:
     else:
         raise ValueError(f'{path}: not a bag (metadata.yaml / .mcap), a run folder '
                          f'(episodes.csv), an experiment folder (experiment.json) or a sweep '
-                         f'folder (sweep.json)')
+                         f'or tune folder (sweep.json)')
     for p in paths:
         stream.write(f'wrote {p}\n')
     return 0

@@ -80,10 +80,14 @@ def _cell(value) -> str:
     return str(value)
 
 
-def write_tune_report(out: str) -> list:
-    """tune.csv, winner.yaml and TUNE.md of a tune folder; the paths written."""
+def write_tune_report(tune_dir, out=None) -> list:
+    """tune.csv, winner.yaml and TUNE.md of a tune folder (into `out` if given); the paths
+    written."""
     import yaml
-    record, axes, rows = tune_rows(out)
+    record, axes, rows = tune_rows(tune_dir)
+    first = json.loads((Path(tune_dir) / 'sweep.json').read_text())['points'][0]['point']
+    out = str(out or tune_dir)
+    os.makedirs(out, exist_ok=True)
     seeds = list(range(record['seed'], record['seed'] + record['seeds']))
     columns = (['rank', 'point'] + axes + ['score', 'score_ci']
                + [f'score_seed_{s}' for s in seeds]
@@ -113,7 +117,6 @@ def write_tune_report(out: str) -> list:
                 f"{seeds[0]}-{seeds[-1]} ({best['point']}, score {best['score']:.1f})\n")
         yaml.safe_dump(settings, f, sort_keys=True, default_flow_style=None)
     written.append(path_yaml)
-    first = json.loads((Path(out) / 'sweep.json').read_text())['points'][0]['point']
     base = next(r for r in rows if r['point'] == first)
     lines = [f"# Tune: {record['tune']}", '',
              f"{len(rows)} settings x {record['seeds']} seeds ({seeds[0]}-{seeds[-1]}), "

@@ -23,8 +23,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from aj_analysis.tune_report import score_point, write_tune_report
 from aj_bringup.presets import RunSpec, read_yaml
 from aj_bringup.sweep import (CONTINUOUS, Sweep, _check_axis_key, _check_point, _parse_axis,
@@ -154,10 +152,6 @@ def make_search(learner: str, space: str | None = None, seeds: str = '1-5', budg
     if sampler == 'grid':
         if any(axis.kind != 'grid' for axis in axes):
             raise ValueError(f'{space}: --sampler grid needs lists of values, not ranges')
-        size = int(np.prod([len(axis.values) for axis in axes]))
-        if size + 1 > budget:
-            raise ValueError(f'--budget: the grid of {space} has {size} settings besides the '
-                             f'base, more than a budget of {budget} holds')
     return Search(learner, space, base, count, axes, sampler, sampler_seed, budget, batch, last)
 
 
@@ -185,11 +179,14 @@ def drawn_points(search: Search, base_point: dict) -> list:
         candidates = itertools.chain.from_iterable(
             candidates_from(search.sampler_seed + k) for k in range(20))
     for point in candidates:
-        if len(points) >= search.budget - 1:
+        if len(points) >= search.budget - 1 and search.sampler != 'grid':
             break
         if _key(point) not in seen:
             seen.add(_key(point))
             points.append(point)
+    if search.sampler == 'grid' and len(points) > search.budget - 1:
+        raise ValueError(f'--budget: the grid of {search.space} has {len(points)} settings '
+                         f'besides the base, more than a budget of {search.budget} holds')
     if search.sampler != 'grid' and len(points) < search.budget - 1:
         raise ValueError(f'{search.space}: only {len(points) + 1} distinct settings drawn for '
                          f'a budget of {search.budget}; use --sampler grid or a smaller budget')
