@@ -290,8 +290,8 @@ def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget:
     planned = [base_point] + ([] if sampler == 'tpe' else drawn_points(search, base_point))
     check_folder(out, _as_sweep(search, planned))
     stream = open(os.devnull, 'w') if quiet else sys.stderr
-    total = search.budget * search.seeds if sampler != 'tpe' else None
-    backend = open_backend(cluster, workers, search.budget * search.seeds)
+    total = search.budget * search.seeds
+    backend = open_backend(cluster, workers, total)
     failures, points = [], []
 
     def run(new_points):
@@ -303,8 +303,7 @@ def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget:
                 check_resumable(task)
         write_sweep_json(out, sweep)
         done = sum(map(is_done, tasks))
-        progress = Progress(total or search.budget * search.seeds, done, backend.workers,
-                            stream=stream)
+        progress = Progress(total, done, backend.workers, stream=stream)
         failures.extend(run_tasks(tasks, backend, progress))
         progress.close()
         return [score_point(out, point_id(len(points) - len(new_points) + i),
@@ -329,7 +328,7 @@ def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget:
     except KeyboardInterrupt:
         print(file=sys.stderr)
         tasks = plan_sweep(_as_sweep(search, points), out)
-        return interrupted(sum(map(is_done, tasks)), search.budget * search.seeds, out)
+        return interrupted(sum(map(is_done, tasks)), total, out)
     finally:
         backend.close()
     write_failures(out, failures)
