@@ -222,6 +222,11 @@ class LevelJudge:
         return self._unsafe
 
     @property
+    def unsafe_speed(self) -> float:
+        """Impact speed from which a bounce counts as unsafe [m/s]; 0: every bounce."""
+        return self._unsafe_speed
+
+    @property
     def backup(self) -> str:
         return self._backup
 
