@@ -10,9 +10,10 @@ replay, bench.
            [--judge-config FILE] [--out DIR] [--cluster local:N|tcp://HOST:PORT] [--save-tables]
            [--load-tables DIR] [--greedy] [--freeze]
     aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
-    aj tune flat|hrl [--space FILE] [--seeds 1-5] [--budget N] [--sampler grid|random|lhs|tpe]
-           [--sampler-seed S] [--batch B] [--world WORLD] [--episodes E] [--max-steps M]
-           [--last L] [--agent-config FILE] [--out DIR] [--workers W] [--cluster ...]
+    aj tune flat|hrl|judge [--space FILE] [--seeds 1-5] [--budget N]
+           [--sampler grid|random|lhs|tpe] [--sampler-seed S] [--batch B] [--world WORLD]
+           [--episodes E] [--max-steps M] [--last L (flat, hrl)] [--level LEVEL (judge)]
+           [--agent-config FILE] [--out DIR] [--workers W] [--cluster ...]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
     aj bag reindex BAG
@@ -206,10 +207,13 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument('--workers', type=_positive_int, default=None)
     swp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
 
-    tune = sub.add_parser('tune', help="search a learner's open settings for its best return")
-    tune.add_argument('learner', choices=('flat', 'hrl'), metavar='flat|hrl')
+    tune = sub.add_parser('tune', help="search a learner's open settings for its best return, "
+                                       "or the judge's for Table 3's interjection rates")
+    tune.add_argument('learner', choices=('flat', 'hrl', 'judge'), metavar='flat|hrl|judge')
     tune.add_argument('--space', type=_existing_file, default=None, metavar='FILE',
                       help='search space (default: the shipped config/tune/LEARNER.yaml)')
+    tune.add_argument('--level', default=None, metavar='LEVEL',
+                      help='judge: the judged level of preset shrl tuned (default tactician)')
     tune.add_argument('--seeds', default='1-5', metavar='FIRST-LAST',
                       help='tuning seeds (default 1-5)')
     tune.add_argument('--budget', type=_positive_int, default=16,
@@ -221,8 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument('--world', type=_world, default=None, metavar='WORLD')
     tune.add_argument('--episodes', type=_positive_int, default=150)
     tune.add_argument('--max-steps', type=_positive_int, default=None)
-    tune.add_argument('--last', type=_positive_int, default=30,
-                      help='episodes at the end whose mean return is the score (default 30)')
+    tune.add_argument('--last', type=_positive_int, default=None,
+                      help='flat, hrl: episodes at the end whose mean return is the score '
+                           '(default 30)')
     tune.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
                       help='the base settings searched around (default: the defaults)')
     tune.add_argument('--out', default=None, help='tune folder (default: runs/tune_LEARNER)')
@@ -308,7 +313,7 @@ def _cmd_tune(args) -> int:
                     sampler=args.sampler, sampler_seed=args.sampler_seed, batch=args.batch,
                     world=args.world, episodes=args.episodes, max_steps=args.max_steps,
                     last=args.last, agent_config=args.agent_config, out=args.out,
-                    workers=args.workers, cluster=args.cluster)
+                    workers=args.workers, cluster=args.cluster, level=args.level)
 
 
 def _cmd_report(args) -> int:

@@ -1,4 +1,5 @@
-"""`aj tune flat|hrl`: search a learner's open settings for its own best return, on tuning seeds.
+"""`aj tune flat|hrl|judge`: search a learner's open settings for its own best return, or the
+judge's open choices for the paper's Table 3 interjection rates, on tuning seeds.
 
 A space file (default: the shipped `config/tune/<learner>.yaml`) has `axes` as a sweep spec
 does, restricted to `agent.<section>.<key>` of the learner's own sections (lists are choices,
@@ -11,9 +12,19 @@ drawn depend on the seeds and the scores only, never on the backend or the numbe
 
 Each setting is a sweep point run on every tuning seed. Its score is the learner's objective
 only: the mean over seeds of the mean return of the last `last` episodes. Collisions are
-tabulated, never scored. The output is a sweep folder (aj_bringup.sweep: resumable, refused if
-made with another search) plus `tune.csv` (one row a setting, ranked), `winner.yaml` (an
-`--agent-config` file of the best setting) and `TUNE.md`.
+tabulated, never scored.
+
+`aj tune judge` searches what the paper leaves open about the judge of one judged `level` of
+preset shrl (the tactician): its space may name only `judge.<level>.<option>` of JUDGE_OPEN
+(its state, its backup, what counts as unsafe); Table 3's own parameters (j0, phi, rho, the
+bounds) and agent settings are refused, and every combination of the choices must make a valid
+judge. Each setting runs all eight Table 3 rows on every seed (sweep points setting x row), and
+its score is how close its interjections per primitive action come to the paper's, row by row
+(aj_analysis.tune_report.judge_score); collisions are tabulated, never scored.
+
+The output is a sweep folder (aj_bringup.sweep: resumable, refused if made with another search)
+plus `tune.csv` (one row a setting, ranked), `winner.yaml` (an `--agent-config` file of the best
+setting, or a `--judge-config` file for the judge) and `TUNE.md`.
 """
 
 import dataclasses
@@ -23,12 +34,13 @@ import os
 import sys
 from pathlib import Path
 
-from aj_analysis.tune_report import score_point, write_tune_report
-from aj_bringup.presets import RunSpec, read_yaml
-from aj_bringup.sweep import (CONTINUOUS, Sweep, _check_axis_key, _check_point, _parse_axis,
-                              _scale, check_folder, failure_summary, open_backend, plan_sweep,
-                              point_id, run_tasks, sample_unit, write_failures,
-                              write_sweep_json)
+from aj_analysis.tune_report import score_setting, write_tune_report
+from aj_bringup.presets import JUDGE_KEYS, JUDGE_OPTIONS, PRESETS, RunSpec, read_yaml
+from aj_bringup.sweep import (CONTINUOUS, Axis, Sweep, _check_axis_key, _check_point,
+                              _parse_axis, _scale, apply_point, check_folder, failure_summary,
+                              open_backend, plan_sweep, point_id, run_tasks, sample_unit,
+                              write_failures, write_sweep_json)
+from aj_judge.presets import ROWS
 
 #: The learners tuned, and the settings sections each one reads.
 LEARNERS = {'flat': ('flat',), 'hrl': ('tactician', 'strategist', 'root')}
@@ -36,11 +48,23 @@ LEARNERS = {'flat': ('flat',), 'hrl': ('tactician', 'strategist', 'root')}
 FIXED = ('epsilon',)
 SAMPLERS = ('grid', 'random', 'lhs', 'tpe')
 SPACE_KEYS = ('axes',)
+#: What `aj tune` searches: a learner's settings, or the judge's open choices.
+KINDS = tuple(LEARNERS) + ('judge',)
+#: The preset whose judge `aj tune judge` tunes.
+JUDGE_PRESET = 'shrl'
+#: The judge's open choices a judge space may search: the level's options (its state, its
+#: backup, what counts as unsafe) and what an unsafe outcome after the backup does.
+JUDGE_OPEN = JUDGE_OPTIONS + ('unsafe_after_backup',)
+#: Judge settings the paper fixes (Table 3's j0, phi, rho and the bounds); never searched.
+JUDGE_FIXED = tuple(key for key in JUDGE_KEYS if key not in JUDGE_OPEN)
+#: Most combinations of a judge space's choices checked before anything runs.
+JUDGE_COMBINATIONS = 10000
 
 
 @dataclasses.dataclass(frozen=True)
 class Search:
-    """What a tune runs: learner, base run, seeds, axes, sampler and its settings."""
+    """What a tune runs: learner (or 'judge'), base run, seeds, axes, sampler and its
+    settings; for the judge the judged level and the Table 3 rows every setting runs."""
 
     learner: str
     space: str
@@ -51,7 +75,14 @@ class Search:
     sampler_seed: int
     budget: int
     batch: int
-    last: int
+    last: int | None
+    level: str | None = None
+    rows: tuple = ()
+
+    @property
+    def points_per_setting(self) -> int:
+        """Sweep points of one setting: one per Table 3 row for the judge, else one."""
+        return len(self.rows) or 1
 
 
 def space_dirs() -> list:
@@ -83,21 +114,68 @@ def parse_seeds(text: str) -> tuple:
 
 
 def current_value(base: RunSpec, key: str):
-    """The value the base run gives the setting `agent.<section>.<key>` (lists for tuples)."""
+    """The value the base run gives the setting `agent.<section>.<key>` (lists for tuples) or
+    `judge.<level>.<key>` (the level's judge as the base builds it)."""
     _, section, name = key.split('.')
+    if key.startswith('judge.'):
+        from aj_judge.level import LevelJudge
+        config = base.judge_config_of(section)
+        if name not in JUDGE_OPTIONS:
+            return getattr(config, name)
+        return getattr(LevelJudge.for_level(section, config, 0, **base.judge_options_of(section)),
+                       name)
     settings = base.agent_settings
     config = settings.flat if section == 'flat' else getattr(settings.hierarchy, section)
     value = getattr(config, name) if hasattr(config, name) else getattr(config.sarsa, name)
     return list(value) if isinstance(value, tuple) else value
 
 
-def load_space(path: str, learner: str, base: RunSpec) -> tuple:
-    """The axes of a space file, checked against the learner and the base (ValueError naming
-    the file and the key)."""
+def _check_judge_key(path: str, key: str, level: str) -> None:
+    """Refuse (ValueError naming file and key) a judge space key that is not an open choice
+    of the judge at `level`."""
+    where = f'axes: {key}'
+    parts = key.split('.')
+    if key == 'judge_row':
+        raise ValueError(f'{path}: {where}: every setting runs all eight Table 3 rows; not '
+                         f'searched')
+    if parts[0] != 'judge':
+        raise ValueError(f"{path}: {where}: a judge tune searches the judge's open choices "
+                         f'only (judge.{level}.<option>, option one of {", ".join(JUDGE_OPEN)})')
+    if parts[-1] in JUDGE_FIXED:
+        raise ValueError(f'{path}: {where}: fixed by the paper (Table 3: j0, phi, rho and the '
+                         f'bounds), not searched')
+    if len(parts) != 3:
+        raise ValueError(f'{path}: {where}: name the level: judge.{level}.{parts[-1]}')
+    if parts[1] != level:
+        raise ValueError(f'{path}: {where}: the tune judges the {level} level (--level), not '
+                         f'{parts[1]!r}')
+
+
+def _check_combinations(path: str, base: RunSpec, axes: tuple) -> None:
+    """Every combination of a judge space's choices (a range by its two ends) must make a
+    valid judge; ValueError naming file and the first combination that does not."""
+    import itertools
+    values = [a.values if a.kind == 'grid' else (a.low, a.high) for a in axes]
+    count = math.prod(len(v) for v in values)
+    if count > JUDGE_COMBINATIONS:
+        raise ValueError(f'{path}: axes: {count} combinations of choices, more than '
+                         f'{JUDGE_COMBINATIONS} (a judge has a few open choices)')
+    for combo in itertools.product(*values):
+        point = dict(zip((a.key for a in axes), combo))
+        try:
+            # only the judge settings differ from the (validated) base: build the judges alone
+            apply_point(base, point)._check_judges()
+        except ValueError as exc:
+            raise ValueError(f'{path}: axes: combination {point}: {exc}') from None
+
+
+def load_space(path: str, learner: str, base: RunSpec, level: str | None = None) -> tuple:
+    """The axes of a space file, checked against the learner (or the judge at `level`) and the
+    base (ValueError naming the file and the key)."""
     data = read_yaml(path)
+    pattern = f'judge.{level}.<option>' if learner == 'judge' else 'agent.<section>.<key>'
     if not isinstance(data, dict) or not isinstance(data.get('axes'), dict) or not data['axes']:
-        raise ValueError(f'{path}: axes: must be a non-empty mapping of agent.<section>.<key> '
-                         f'-> values')
+        raise ValueError(f'{path}: axes: must be a non-empty mapping of {pattern} -> values')
     for key in data:
         if key not in SPACE_KEYS:
             raise ValueError(f'{path}: {key}: unknown key; known: {", ".join(SPACE_KEYS)}')
@@ -109,13 +187,15 @@ def load_space(path: str, learner: str, base: RunSpec) -> tuple:
             raise ValueError(f'{path}: axes: keys must be strings, got {key!r}')
         _check_axis_key(path, key)
         parts = key.split('.')
-        if parts[0] != 'agent':
+        if learner == 'judge':
+            _check_judge_key(path, key, level)
+        elif parts[0] != 'agent':
             raise ValueError(f'{path}: {where}: a tune searches agent settings only '
                              f'(agent.<section>.<key>)')
-        if parts[1] not in LEARNERS[learner]:
+        elif parts[1] not in LEARNERS[learner]:
             raise ValueError(f'{path}: {where}: {learner} reads the sections '
                              f'{", ".join(LEARNERS[learner])}, not {parts[1]!r}')
-        if parts[2] in FIXED:
+        elif parts[2] in FIXED:
             raise ValueError(f'{path}: {where}: fixed by the paper (Table 1), not searched')
         axis = _parse_axis(path, key, value)
         if axis.kind == 'grid':
@@ -125,38 +205,75 @@ def load_space(path: str, learner: str, base: RunSpec) -> tuple:
             for bound in (axis.low, axis.high):
                 _check_point(path, base, {key: bound}, folder, where)
         axes.append(axis)
+    if learner == 'judge':
+        _check_combinations(path, base, tuple(axes))
     return tuple(axes)
+
+
+def _check_level(learner: str, level: str | None) -> str | None:
+    """The judged level of a tune: --level for the judge (default the tactician), which
+    JUDGE_PRESET must judge; None for a learner, which takes no --level."""
+    if learner != 'judge':
+        if level is not None:
+            raise ValueError('--level: only for aj tune judge')
+        return None
+    level = 'tactician' if level is None else level
+    judged = PRESETS[JUDGE_PRESET].judges
+    if level not in judged:
+        raise ValueError(f'--level: the {JUDGE_PRESET} preset judges the '
+                         f'{", ".join(judged)} level only, not {level!r}')
+    return level
 
 
 def make_search(learner: str, space: str | None = None, seeds: str = '1-5', budget: int = 16,
                 sampler: str = 'lhs', sampler_seed: int = 0, batch: int = 4,
                 world: str | None = None, episodes: int = 150, max_steps: int | None = None,
-                last: int = 30, agent_config: str | None = None) -> Search:
-    """A checked :class:`Search` (ValueError naming what is wrong, before anything runs)."""
-    if learner not in LEARNERS:
-        raise ValueError(f'learner: one of {", ".join(LEARNERS)}, got {learner!r}')
+                last: int | None = None, agent_config: str | None = None,
+                level: str | None = None) -> Search:
+    """A checked :class:`Search` (ValueError naming what is wrong, before anything runs).
+    `learner`: flat, hrl or judge; `last` (default 30) only for a learner, `level` (default
+    the tactician) only for the judge, whose score takes every episode."""
+    if learner not in KINDS:
+        raise ValueError(f'learner: one of {", ".join(KINDS)}, got {learner!r}')
     if sampler not in SAMPLERS:
         raise ValueError(f'--sampler: one of {", ".join(SAMPLERS)}, got {sampler!r}')
+    level = _check_level(learner, level)
+    if learner == 'judge' and last is not None:
+        raise ValueError('--last: not for aj tune judge (its rates are over every episode, as '
+                         "the paper's Table 3)")
+    last = 30 if last is None and learner != 'judge' else last
     for name, value, low in (('--budget', budget, 1), ('--batch', batch, 1),
-                             ('--episodes', episodes, 1), ('--last', last, 1),
-                             ('--sampler-seed', sampler_seed, 0)):
+                             ('--episodes', episodes, 1), ('--sampler-seed', sampler_seed, 0),
+                             *((('--last', last, 1),) if learner != 'judge' else ())):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f'{name}: must be an integer >= {low}, got {value!r}')
-    if last > episodes:
+    if last is not None and last > episodes:
         raise ValueError(f'--last: {last} is more than the {episodes} episodes')
     first, count = parse_seeds(seeds)
-    base = RunSpec(preset=learner, episodes=episodes, seed=first, world=world,
+    preset = JUDGE_PRESET if learner == 'judge' else learner
+    base = RunSpec(preset=preset, episodes=episodes, seed=first, world=world,
                    max_steps=max_steps, agent_config=agent_config).validate()
     space = os.path.abspath(space or default_space(learner))
-    axes = load_space(space, learner, base)
+    axes = load_space(space, learner, base, level)
     if sampler == 'grid':
         if any(axis.kind != 'grid' for axis in axes):
             raise ValueError(f'{space}: --sampler grid needs lists of values, not ranges')
-    return Search(learner, space, base, count, axes, sampler, sampler_seed, budget, batch, last)
+    return Search(learner, space, base, count, axes, sampler, sampler_seed, budget, batch, last,
+                  level, ROWS if learner == 'judge' else ())
 
 
 def _key(point: dict) -> str:
     return json.dumps(point, sort_keys=True)
+
+
+def _spelled(axis, value):
+    """`value` as the axis spells it when one of its choices equals it (0 for a base 0.0), so
+    that the base and a drawn setting that are the same are one setting."""
+    if axis.kind == 'grid':
+        for choice in axis.values:
+            if type(choice) is not bool and type(value) is not bool and choice == value:
+                return choice
+    return value
 
 
 def _choice(axis, u: float):
@@ -253,45 +370,63 @@ class _Tpe:
 
 
 def search_record(search: Search) -> dict:
-    """What a resumed tune must match (sweep.json's spec)."""
+    """What a resumed tune must match (sweep.json's spec); the judge's adds its level and
+    rows."""
     base = search.base.meta()
-    return {'tune': search.learner, 'space_file': search.space,
-            'axes': {a.key: (list(a.values) if a.kind == 'grid' else {a.kind: [a.low, a.high]})
-                     for a in search.axes},
-            'sampler': search.sampler, 'sampler_seed': search.sampler_seed,
-            'budget': search.budget, 'batch': search.batch, 'last': search.last,
-            'preset': search.learner, 'episodes': search.base.episodes,
-            'seed': search.base.seed, 'seeds': search.seeds,
-            'max_steps': search.base.max_steps, 'world': base['world'],
-            'agent_config': base['agent_config'], 'sim_config': base['sim_config'],
-            'name': f'tune_{search.learner}', 'judge_row': search.base.judge_row,
-            'battery': None, 'sampling': None}
+    record = {'tune': search.learner, 'space_file': search.space,
+              'axes': {a.key: (list(a.values) if a.kind == 'grid'
+                               else {a.kind: [a.low, a.high]}) for a in search.axes},
+              'sampler': search.sampler, 'sampler_seed': search.sampler_seed,
+              'budget': search.budget, 'batch': search.batch, 'last': search.last,
+              'preset': search.base.preset, 'episodes': search.base.episodes,
+              'seed': search.base.seed, 'seeds': search.seeds,
+              'max_steps': search.base.max_steps, 'world': base['world'],
+              'agent_config': base['agent_config'], 'sim_config': base['sim_config'],
+              'name': f'tune_{search.learner}', 'judge_row': search.base.judge_row,
+              'battery': None, 'sampling': None}
+    if search.rows:
+        record.update(level=search.level, rows=list(search.rows), judge_row=None)
+    return record
 
 
-def _as_sweep(search: Search, points: list) -> Sweep:
+def _as_sweep(search: Search, settings: list) -> Sweep:
+    """The sweep of the settings tried so far: a point each, or for the judge a point per
+    setting and Table 3 row (the rows of a setting consecutive, in order)."""
     record = search_record(search)
-    return Sweep(search.space, record['name'], search.base, search.seeds, search.axes,
-                 tuple(points), record)
+    axes, points = search.axes, list(settings)
+    if search.rows:
+        axes = axes + (Axis('judge_row', tuple(search.rows)),)
+        points = [dict(setting, judge_row=row) for setting in settings for row in search.rows]
+    return Sweep(search.space, record['name'], search.base, search.seeds, axes, tuple(points),
+                 record)
+
+
+def setting_points(search: Search, index: int) -> list:
+    """The point ids of setting `index` (0 the base) of a tune."""
+    size = search.points_per_setting
+    return [point_id(index * size + j) for j in range(size)]
 
 
 def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget: int = 16,
              sampler: str = 'lhs', sampler_seed: int = 0, batch: int = 4,
              world: str | None = None, episodes: int = 150, max_steps: int | None = None,
-             last: int = 30, agent_config: str | None = None, out: str | None = None,
-             workers: int | None = None, cluster: str | None = None,
-             quiet: bool = False) -> int:
-    """Run (or resume) a tune; write tune.csv, winner.yaml, TUNE.md and the sweep report;
-    the exit status (0, 1 if a trial failed, 130 if interrupted)."""
+             last: int | None = None, agent_config: str | None = None,
+             out: str | None = None, workers: int | None = None, cluster: str | None = None,
+             quiet: bool = False, level: str | None = None) -> int:
+    """Run (or resume) a tune (of a learner, or of the judge at `level`); write tune.csv,
+    winner.yaml, TUNE.md and the sweep report; the exit status (0, 1 if a trial failed, 130
+    if interrupted)."""
     from aj_bringup.experiment import Progress, check_resumable, interrupted, is_done
     search = make_search(learner, space, seeds, budget, sampler, sampler_seed, batch, world,
-                         episodes, max_steps, last, agent_config)
+                         episodes, max_steps, last, agent_config, level)
     out = os.path.abspath(out or os.path.join('runs', f'tune_{learner}'))
-    base_point = {a.key: current_value(search.base, a.key) for a in search.axes}
+    base_point = {a.key: _spelled(a, current_value(search.base, a.key)) for a in search.axes}
     planned = [base_point] + ([] if sampler == 'tpe' else drawn_points(search, base_point))
     check_folder(out, _as_sweep(search, planned))
     stream = open(os.devnull, 'w') if quiet else sys.stderr
-    total = search.budget * search.seeds if sampler != 'tpe' else None
-    backend = open_backend(cluster, workers, search.budget * search.seeds)
+    trials = search.budget * search.points_per_setting * search.seeds
+    backend = open_backend(cluster, workers, trials)
+    record = search_record(search)
     failures, points = [], []
 
     def run(new_points):
@@ -303,15 +438,14 @@ def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget:
                 check_resumable(task)
         write_sweep_json(out, sweep)
         done = sum(map(is_done, tasks))
-        progress = Progress(total or search.budget * search.seeds, done, backend.workers,
-                            stream=stream)
+        progress = Progress(trials, done, backend.workers, stream=stream)
         failures.extend(run_tasks(tasks, backend, progress))
         progress.close()
-        return [score_point(out, point_id(len(points) - len(new_points) + i),
-                            search.seeds, search.last)
-                for i in range(len(new_points))]
+        return [score_setting(out, record, setting_points(search, i))
+                for i in range(len(points) - len(new_points), len(points))]
 
-    print(f'tune {learner}: {search.budget} settings x {search.seeds} seeds '
+    rows = f' x {len(search.rows)} Table 3 rows' if search.rows else ''
+    print(f'tune {learner}: {search.budget} settings{rows} x {search.seeds} seeds '
           f'(seeds {search.base.seed}-{search.base.seed + search.seeds - 1}), sampler '
           f'{sampler}, {backend.name}, output {out}', file=stream)
     try:
@@ -329,7 +463,7 @@ def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget:
     except KeyboardInterrupt:
         print(file=sys.stderr)
         tasks = plan_sweep(_as_sweep(search, points), out)
-        return interrupted(sum(map(is_done, tasks)), search.budget * search.seeds, out)
+        return interrupted(sum(map(is_done, tasks)), trials, out)
     finally:
         backend.close()
     write_failures(out, failures)
