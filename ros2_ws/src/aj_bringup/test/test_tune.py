@@ -1,11 +1,16 @@
-"""Issue 17: `aj tune` searches a learner's open settings by its own return on tuning seeds.
+"""Issue 17: `aj tune` searches a learner's open settings by its own return on tuning seeds;
+`aj tune judge` searches the judge's open choices by Table 3's interjection rates.
 
 The search prefers the better of two settings whose order is known; a space outside what may be
 searched is one error line and starts nothing; the TPE sampler draws the same settings whatever
 the number of workers; a tune resumes, and refuses a folder made by another search; the winner
-is an --agent-config file, and `aj report` redraws the table."""
+is an --agent-config file (a --judge-config file for the judge), and `aj report` redraws the
+table. The judge's score puts the rates closer to the paper's first, every setting runs the
+eight Table 3 rows, and its table is the same with one worker or two."""
 
 import csv
+import json
+import math
 import subprocess
 import sys
 
@@ -13,7 +18,10 @@ import pytest
 
 from aj_agent.agent_config import load
 from aj_bringup import tune
-from aj_analysis.tune_report import TUNE_CSV, WINNER_YAML
+from aj_bringup.presets import RunSpec
+from aj_analysis.tune_report import (NO_INTERJECTION, TUNE_CSV, WINNER_YAML, judge_score,
+                                     paper_interjection_rates)
+from aj_judge.presets import ROWS
 
 SMALL = ('--world', 'hall', '--episodes', '40', '--max-steps', '400', '--seeds', '1-2',
          '--last', '10')
@@ -85,6 +93,119 @@ def test_the_shipped_spaces_load():
         search = tune.make_search(learner)
         assert search.axes and all(a.key.split('.')[1] in tune.LEARNERS[learner]
                                    for a in search.axes)
+    search = tune.make_search('judge')
+    assert search.base.preset == 'shrl' and search.rows == ROWS == tuple(range(1, 9))
+    keys = [a.key for a in search.axes]
+    assert {'judge.tactician.state', 'judge.tactician.backup'} <= set(keys)
+    assert all(k.startswith('judge.tactician.') and k.split('.')[2] in tune.JUDGE_OPEN
+               for k in keys)
+    base = {a.key: tune._spelled(a, tune.current_value(search.base, a.key))
+            for a in search.axes}
+    for axis in search.axes:  # the base (the defaults) is one of the space's settings
+        assert base[axis.key] in axis.values
+
+
+def test_the_judge_score_puts_the_rates_closer_to_the_papers_first():
+    """Synthetic (interjections, actions) per Table 3 row: the paper's own rates score 0, a
+    factor 2 off on every row (either way) -ln 2, 1.5 off ranks above 3 off."""
+    paper = paper_interjection_rates(ROWS)
+    actions = 100000
+
+    def off_by(factors):
+        return {r: (paper[r] * factors[r] * actions, actions) for r in ROWS}
+
+    exact, rates = judge_score(off_by({r: 1.0 for r in ROWS}))
+    assert exact == pytest.approx(0.0, abs=1e-12)
+    assert rates == pytest.approx(paper)
+    twice = judge_score(off_by({r: 2.0 for r in ROWS}))[0]
+    mixed = judge_score(off_by({r: 2.0 if r % 2 else 0.5 for r in ROWS}))[0]
+    assert twice == pytest.approx(-math.log(2)) and mixed == pytest.approx(-math.log(2))
+    closer = judge_score(off_by({r: 1.5 for r in ROWS}))[0]
+    farther = judge_score(off_by({r: 1 / 3 for r in ROWS}))[0]
+    assert exact > closer > farther
+    none = {r: (0, actions) for r in ROWS}  # no interjection: half of one over the actions
+    score, rates = judge_score(none)
+    assert rates == {r: NO_INTERJECTION / actions for r in ROWS}
+    assert math.isfinite(score) and score < farther
+    assert math.isnan(judge_score({**none, 1: (0, 0)})[0])
+
+
+JUDGE_SMALL = ('--world', 'hall', '--episodes', '3', '--max-steps', '100', '--seeds', '1-2')
+
+
+def test_tune_judge_runs_the_eight_rows_and_is_the_same_on_one_worker_or_two(tmp_path):
+    """state ranges against full: keyed on the range bins alone, the judge meets few states and
+    forgives them soon, while keyed on the full state it meets many new ones, each at j0; in
+    these short runs both interject far more often than the paper's rows do, so ranges comes
+    closer."""
+    path = space(tmp_path, 'axes:\n  judge.tactician.state: [full, ranges]\n')
+    tables = []
+    for workers in ('1', '2'):
+        out = tmp_path / f'w{workers}'
+        result = aj('tune', 'judge', '--space', path, '--sampler', 'grid', '--budget', '2',
+                    *JUDGE_SMALL, '--out', str(out), '--workers', workers)
+        assert result.returncode == 0, result.stderr
+        assert '32/32 trials done' in result.stderr, result.stderr
+        tables.append((out / TUNE_CSV).read_text())
+    assert tables[0] == tables[1]
+    out = tmp_path / 'w1'
+    table = rows(out)
+    assert [(r['setting'], r['judge.tactician.state']) for r in table] == [
+        ('s0002', 'ranges'), ('s0001', 'full')], table
+    assert [r['points'] for r in table] == ['p0009-p0016', 'p0001-p0008']
+    assert float(table[0]['score']) > float(table[1]['score'])
+    paper = paper_interjection_rates(ROWS)
+    for row in table:
+        ours = {r: float(row[f'rate_row{r}']) for r in ROWS}
+        assert all(float(row[f'paper_row{r}']) == pytest.approx(paper[r], rel=1e-5)
+                   for r in ROWS)
+        assert all(0 < ours[r] <= 1 for r in ROWS)
+        expected = -sum(abs(math.log(ours[r] / paper[r])) for r in ROWS) / len(ROWS)
+        assert float(row['score']) == pytest.approx(expected, rel=1e-4)
+        assert float(row['collisions']) >= 0 and float(row['actions']) > 0  # shown, unscored
+    points = json.loads((out / 'sweep.json').read_text())['points']
+    assert [p['values']['judge_row'] for p in points] == list(ROWS) * 2
+    spec = RunSpec(preset='shrl', judge_file=str(out / WINNER_YAML)).validate()
+    assert spec.judge_options_of('tactician') == {'state': 'ranges'}
+    again = aj('report', str(out), '--out', str(tmp_path / 'redrawn'))
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / 'redrawn' / TUNE_CSV).read_text() == tables[0]
+    assert '| | paper |' in (out / 'TUNE.md').read_text()
+
+
+@pytest.mark.parametrize('learner, body, flags, message', [
+    ('judge', 'axes: {judge.tactician.phi: [0.5]}', (), 'fixed by the paper (Table 3'),
+    ('judge', 'axes: {judge.tactician.j0: [0.25, 0.95]}', (), 'fixed by the paper (Table 3'),
+    ('judge', 'axes: {judge.tactician.lower_bound: [0.01]}', (), 'fixed by the paper'),
+    ('judge', 'axes: {judge.rho: [2.0]}', (), 'axes: judge.rho: fixed by the paper'),
+    ('judge', 'axes: {judge_row: [1, 2]}', (), 'every setting runs all eight Table 3 rows'),
+    ('judge', 'axes: {agent.tactician.alpha: [0.2]}', (), "the judge's open choices only"),
+    ('judge', 'axes: {world: [hall]}', (), "the judge's open choices only"),
+    ('judge', 'axes: {judge.root.state: [full]}', (), 'judges the tactician level'),
+    ('judge', 'axes: {judge.state: [ranges]}', (), 'name the level: judge.tactician.state'),
+    ('judge', 'axes: {judge.tactician.state: [full, nope]}', (), 'axes: judge.tactician.state'),
+    ('judge', 'axes: {judge.tactician.backup: [brake, constant]}', (),
+     'backup_action: required with backup constant'),
+    ('judge', 'axes: {judge.tactician.unsafe: [collision, battery_depleted], '
+              'judge.tactician.unsafe_speed: [0.0, 1.0]}', (), 'axes: combination'),
+    ('judge', 'axes: {judge.tactician.state: [full]}', ('--level', 'root'),
+     '--level: the shrl preset judges the tactician level only'),
+    ('judge', 'axes: {judge.tactician.state: [full]}', ('--last', '5'),
+     '--last: not for aj tune judge'),
+    ('flat', 'axes: {agent.flat.alpha: [0.1]}', ('--level', 'tactician'),
+     '--level: only for aj tune judge'),
+])
+def test_a_bad_judge_space_is_one_error_line_and_starts_nothing(tmp_path, learner, body, flags,
+                                                                message):
+    path = space(tmp_path, body + '\n')
+    out = tmp_path / 'out'
+    result = aj('tune', learner, '--space', path, *flags, '--out', str(out))
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2, result.stderr
+    assert len(lines) == 1 and lines[0].startswith('error: '), lines
+    assert message in lines[0], lines[0]
+    assert path in lines[0] or message.startswith('--')
+    assert not out.exists()
 
 
 def test_tpe_is_seeded_and_independent_of_the_workers_and_resumes(tmp_path):
