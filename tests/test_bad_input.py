@@ -171,7 +171,7 @@ def _commander():
 def test_bad_commands_into_a_running_graph_are_counted_and_change_nothing(tmp_path,
                                                                          ros_domain):
     from aj_bringup.presets import RunSpec
-    from aj_sim import convert
+    from aj_sim.ros import convert
     spec = RunSpec(preset='flat', episodes=2, seed=9, max_steps=150)
     twin = aj('experiment', 'flat', '--episodes', 2, '--seed', 9, '--max-steps', 150,
               '--trials', 1, '--workers', 1, '--out', tmp_path / 'batch')

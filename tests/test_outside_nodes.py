@@ -205,7 +205,7 @@ def test_our_tactician_acts_on_best_effort_sensors_of_an_outside_driver(tmp_path
     from aj_agent.tactician import Tactician
     from aj_msgs.msg import OptionChoice, PrimitiveCommand, StepEvent
     from aj_ros import record_msgs
-    from aj_sim import convert
+    from aj_sim.ros import convert
     from aj_vocab.records import Observation
     from aj_vocab.seeding import component_rng
     from geometry_msgs.msg import TwistStamped, Vector3Stamped

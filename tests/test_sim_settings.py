@@ -136,7 +136,7 @@ def test_one_default_world_everywhere():
     and the Gymnasium env all fly it, with its own physics."""
     import inspect
     from aj_bringup.presets import RunSpec, default_world
-    from aj_sim.env_node import NodeSettings
+    from aj_sim.ros.env_node import NodeSettings
     from aj_sim.gym_env import UavNavEnv
     from aj_sim.world import DEFAULT_WORLD, load_world
     assert DEFAULT_WORLD == 'calibrated'

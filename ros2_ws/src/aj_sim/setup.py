@@ -25,7 +25,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'env = aj_sim.env_node:main',
+            'env = aj_sim.ros.env_node:main',
         ],
         # Gymnasium's plugin group (read by Gymnasium releases that load plugins; the pinned
         # 1.4 does not: import aj_sim.gym_env, or make 'aj_sim.gym_env:aj/UavNav-v0').

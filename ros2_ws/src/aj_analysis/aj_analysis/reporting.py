@@ -68,7 +68,7 @@ def bag_metrics(bag: str) -> RunMetrics:
 
 
 def world_map(markers) -> dict:
-    """The map of the env's `world` markers (aj_sim.convert.world_markers) as run.json's
+    """The map of the env's `world` markers (aj_sim.ros.convert.world_markers) as run.json's
     'world_map': size, walls, goal, start [m] (what the track figure draws)."""
     boxes = {}
     for m in markers.markers:

@@ -23,7 +23,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E40
                        ReliabilityPolicy)
 
 from aj_ros import node_qos as qos, record_msgs  # noqa: E402
-from aj_sim import convert  # noqa: E402
+from aj_sim.ros import convert  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
 from aj_sim.world import load_world  # noqa: E402

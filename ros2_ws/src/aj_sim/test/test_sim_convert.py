@@ -1,4 +1,4 @@
-"""The env's messages (aj_sim.convert, and the shared records' aj_ros.record_msgs for what the
+"""The env's messages (aj_sim.ros.convert, and the shared records' aj_ros.record_msgs for what the
 env core reports): built directly, no running ROS."""
 
 import math
@@ -8,7 +8,7 @@ import pytest
 import aj_msgs  # noqa: E402,F401  (missing aj_msgs fails the module, never skips it)
 
 from aj_ros import record_msgs  # noqa: E402
-from aj_sim import convert  # noqa: E402
+from aj_sim.ros import convert  # noqa: E402
 from aj_sim.config import SimConfig  # noqa: E402
 from aj_sim.env import UavEnv  # noqa: E402
 from aj_sim.world import load_world  # noqa: E402

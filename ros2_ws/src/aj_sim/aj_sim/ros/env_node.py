@@ -1,7 +1,7 @@
 """The env node: a thin rclpy wrapper around `aj_sim.env.UavEnv`; it is the graph's clock.
 
 Topics (relative names; QoS in `aj_ros.node_qos`, message layout in `aj_ros.record_msgs`
-and `aj_sim.convert`):
+and `aj_sim.ros.convert`):
   publishes `scan`, `velocity`, `battery`, `recharge`, `odom`, `/tf` (sensor rate), `step`
   (every tick; tick 0 opens each episode), `episode` (at each episode end), `world` (latched
   markers), `/clock` (sensor rate); subscribes `cmd` (aj_msgs/PrimitiveCommand).
@@ -48,7 +48,7 @@ from visualization_msgs.msg import MarkerArray
 
 from aj_ros import node_main, node_qos as qos, record_msgs
 from aj_ros.node_main import from_value_error, ParameterError, refused
-from aj_sim import convert
+from aj_sim.ros import convert
 from aj_sim.config import FIELD_RANGES, SimConfig, field_docs
 from aj_sim.env import EpisodeTally, UavEnv
 from aj_sim.world import DEFAULT_WORLD, load_world, world_physics
