@@ -22,7 +22,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'judge = aj_judge.judge_node:main',
+            'judge = aj_judge.ros.judge_node:main',
         ],
     },
 )

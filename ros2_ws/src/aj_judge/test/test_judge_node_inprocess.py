@@ -9,7 +9,7 @@ import pytest
 import rclpy  # noqa: E402  (missing rclpy or aj_msgs fails the module, never skips it)
 import aj_msgs.msg as msgs  # noqa: E402
 
-from aj_judge.judge_node import ConfigError, JudgeNode  # noqa: E402
+from aj_judge.ros.judge_node import ConfigError, JudgeNode  # noqa: E402
 from aj_judge.level import LevelJudge  # noqa: E402
 from aj_judge.presets import TABLE3  # noqa: E402
 from aj_vocab.records import Proposal  # noqa: E402

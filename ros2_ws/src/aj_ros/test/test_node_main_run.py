@@ -101,7 +101,7 @@ def test_the_judge_asks_for_the_single_threaded_executor():
     """Its SetBool service crashes this rclpy's EventsExecutor (fixed in rclpy 7.1.11)."""
     import inspect
     import aj_judge  # noqa: F401  (missing: an error, not a skip)
-    from aj_judge import judge_node
+    from aj_judge.ros import judge_node
     assert "executor='single'" in inspect.getsource(judge_node.main)
 
 

@@ -80,7 +80,7 @@ def test_the_rule_finds_the_cores():
     for module in ('aj_vocab.records', 'aj_sim.env', 'aj_judge.judge', 'aj_agent.tick',
                    'aj_analysis.report', 'aj_analysis.run_folder', 'aj_bag.bag'):
         assert module in CORES
-    for module in ('aj_sim.ros.env_node', 'aj_sim.ros.convert', 'aj_judge.judge_node',
+    for module in ('aj_sim.ros.env_node', 'aj_sim.ros.convert', 'aj_judge.ros.judge_node',
                    'aj_agent.node_common', 'aj_agent.tactician_node', 'aj_bag.recorder_node',
                    'aj_bag.replay', 'aj_bringup.graph'):
         assert module not in CORES
