@@ -22,11 +22,11 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'random = aj_agent.random_node:main',
-            'flat = aj_agent.flat_node:main',
-            'tactician = aj_agent.tactician_node:main',
-            'strategist = aj_agent.strategist_node:main',
-            'root = aj_agent.root_node:main',
+            'random = aj_agent.ros.random_node:main',
+            'flat = aj_agent.ros.flat_node:main',
+            'tactician = aj_agent.ros.tactician_node:main',
+            'strategist = aj_agent.ros.strategist_node:main',
+            'root = aj_agent.ros.root_node:main',
         ],
     },
 )

@@ -1,18 +1,19 @@
 """The strategist as a node (HAM strategist, paper Fig. 9b): chooses strategies.
 
-Thin wrapper: :class:`aj_agent.strategist.Strategist` driven by :class:`aj_agent.sync.
-StrategistDriver`; plumbing and parameters in :mod:`aj_agent.node_common` (the StrategistConfig
-fields and ``battery``). ``subgoal_range`` and ``stationary_speed`` must be the tactician's
-(its first range threshold and its stationary speed): the parameter file gives both nodes the
-same values. Subscribes ``scan``, ``velocity``, ``recharge``, ``step``, ``tactician/status``,
-``root_option`` (and ``strategist/verdict`` when judged); publishes ``strategist/proposed``
-(remapped to ``strategy`` when unjudged) and ``strategist/status`` (hand-backs to the root).
+Thin wrapper: :class:`aj_agent.strategist.Strategist` driven by
+:class:`aj_agent.sync.StrategistDriver`; plumbing and parameters in
+:mod:`aj_agent.ros.node_common` (the StrategistConfig fields and ``battery``).
+``subgoal_range`` and ``stationary_speed`` must be the tactician's (its first range threshold
+and its stationary speed): the parameter file gives both nodes the same values. Subscribes
+``scan``, ``velocity``, ``recharge``, ``step``, ``tactician/status``, ``root_option`` (and
+``strategist/verdict`` when judged); publishes ``strategist/proposed`` (remapped to
+``strategy`` when unjudged) and ``strategist/status`` (hand-backs to the root).
 """
 
 import dataclasses
 
 from aj_agent.configs import StrategistConfig, TacticianConfig
-from aj_agent.node_common import AgentNode, declare, declare_config, run
+from aj_agent.ros.node_common import AgentNode, declare, declare_config, run
 from aj_agent.strategist import Strategist
 from aj_agent.sync import StrategistDriver
 from aj_vocab.seeding import component_rng
@@ -44,7 +45,7 @@ class StrategistNode(AgentNode):
         return StrategistDriver(core, self.judged, self.mode == 'lockstep')
 
     def subscribe_inputs(self, option_type) -> None:
-        from aj_agent import convert
+        from aj_agent.ros import convert
         from aj_ros import record_msgs
 
         def on_status(msg):

@@ -1,15 +1,16 @@
 """The tactician as a node (HAM tactician, paper Fig. 9c): enacts the active strategy.
 
-Thin wrapper: :class:`aj_agent.tactician.Tactician` driven by :class:`aj_agent.sync.
-TacticianDriver`; plumbing and parameters in :mod:`aj_agent.node_common` (the TacticianConfig
-fields, plus ``report_gamma``: the strategist's gamma, with which the reward of a strategy is
-discounted in its status). Subscribes ``scan``, ``velocity``, ``recharge``, ``step``,
-``strategy`` (and ``tactician/verdict`` when judged); publishes ``tactician/proposed`` and
-``tactician/status`` (the end of a strategy, or "none active" at tick 0).
+Thin wrapper: :class:`aj_agent.tactician.Tactician` driven by
+:class:`aj_agent.sync.TacticianDriver`; plumbing and parameters in
+:mod:`aj_agent.ros.node_common` (the TacticianConfig fields, plus ``report_gamma``: the
+strategist's gamma, with which the reward of a strategy is discounted in its status).
+Subscribes ``scan``, ``velocity``, ``recharge``, ``step``, ``strategy`` (and
+``tactician/verdict`` when judged); publishes ``tactician/proposed`` and ``tactician/status``
+(the end of a strategy, or "none active" at tick 0).
 """
 
 from aj_agent.configs import StrategistConfig, TacticianConfig
-from aj_agent.node_common import AgentNode, declare, declare_config, run
+from aj_agent.ros.node_common import AgentNode, declare, declare_config, run
 from aj_agent.sync import TacticianDriver
 from aj_agent.tactician import Tactician
 from aj_vocab.seeding import component_rng

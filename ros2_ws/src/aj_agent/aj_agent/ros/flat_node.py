@@ -1,7 +1,7 @@
 """The flat SARSA actor as a node (paper Section V.B, Eq. 3).
 
 Thin wrapper: :class:`aj_agent.flat_agent.FlatAgent` driven by :class:`aj_agent.sync.
-PrimitiveDriver`; plumbing and parameters in :mod:`aj_agent.node_common` (the FlatConfig
+PrimitiveDriver`; plumbing and parameters in :mod:`aj_agent.ros.node_common` (the FlatConfig
 fields: alpha, gamma, epsilon, range_thresholds, velocity_magnitudes). Subscribes ``scan``,
 ``velocity``, ``step`` (and ``tactician/verdict`` when judged); publishes
 ``tactician/proposed``.
@@ -9,7 +9,7 @@ fields: alpha, gamma, epsilon, range_thresholds, velocity_magnitudes). Subscribe
 
 from aj_agent.configs import FlatConfig
 from aj_agent.flat_agent import FlatAgent
-from aj_agent.node_common import AgentNode, declare_config, run
+from aj_agent.ros.node_common import AgentNode, declare_config, run
 from aj_agent.sync import PrimitiveDriver
 from aj_vocab.seeding import component_rng
 

@@ -1,14 +1,14 @@
 """The root as a node (HAM root, paper Fig. 9a): explore or recharge.
 
 Thin wrapper: :class:`aj_agent.root.Root` driven by :class:`aj_agent.sync.RootDriver`;
-plumbing and parameters in :mod:`aj_agent.node_common` (the RootConfig fields and
+plumbing and parameters in :mod:`aj_agent.ros.node_common` (the RootConfig fields and
 ``battery``). Subscribes ``recharge``, ``step`` (battery level), ``strategist/status`` (and
 ``root/verdict`` when judged); publishes ``root/proposed`` (remapped to ``root_option`` when
 unjudged). Without the battery model it proposes EXPLORE at the start of every episode.
 """
 
 from aj_agent.configs import RootConfig
-from aj_agent.node_common import AgentNode, declare, declare_config, run
+from aj_agent.ros.node_common import AgentNode, declare, declare_config, run
 from aj_agent.root import Root
 from aj_agent.sync import RootDriver
 from aj_vocab.seeding import component_rng
@@ -33,7 +33,7 @@ class RootNode(AgentNode):
         return RootDriver(core, self.judged, self.mode == 'lockstep')
 
     def subscribe_inputs(self, option_type) -> None:
-        from aj_agent import convert
+        from aj_agent.ros import convert
         from aj_ros import record_msgs
 
         def on_status(msg):

@@ -1,11 +1,11 @@
 """The random actor as a node (paper Section V.A): a uniform primitive action every tick.
 
 Thin wrapper: :class:`aj_agent.random_agent.RandomAgent` driven by :class:`aj_agent.sync.
-PrimitiveDriver`; plumbing and parameters in :mod:`aj_agent.node_common`. Publishes
+PrimitiveDriver`; plumbing and parameters in :mod:`aj_agent.ros.node_common`. Publishes
 ``tactician/proposed`` (the runner remaps it to ``cmd`` when unjudged).
 """
 
-from aj_agent.node_common import AgentNode, run
+from aj_agent.ros.node_common import AgentNode, run
 from aj_agent.random_agent import RandomAgent
 from aj_agent.sync import TICK_MARKER, PrimitiveDriver
 from aj_vocab.seeding import component_rng

@@ -36,7 +36,7 @@ import re
 
 from rclpy.node import Node
 
-from aj_agent import convert
+from aj_agent.ros import convert
 from aj_agent.agent_config import evaluation_overrides
 from aj_agent.sarsa import SarsaConfig
 from aj_ros import node_main, node_qos as qos, record_msgs
