@@ -37,7 +37,7 @@ SEED = 7
 EPISODES = 30
 MAX_STEPS = 100
 RUN = ['shrl', '--episodes', EPISODES, '--seed', SEED, '--max-steps', MAX_STEPS]
-#: The recorder's default flush policy (aj_bag.recorder_node): messages, wall seconds.
+#: The recorder's default flush policy (aj_bag.ros.recorder_node): messages, wall seconds.
 FLUSH_MESSAGES, FLUSH_PERIOD = 500, 0.5
 RECEIVED = re.compile(r'^runner: (\d+) step events \(last: episode (\d+), tick (\d+)\)')
 

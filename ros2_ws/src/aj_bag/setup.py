@@ -19,8 +19,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'recorder = aj_bag.recorder_node:main',
-            'replay = aj_bag.replay:main',
+            'recorder = aj_bag.ros.recorder_node:main',
+            'replay = aj_bag.ros.replay:main',
         ],
     },
 )

@@ -1,3 +1,3 @@
 """Bags: the MCAP writer, reader, verifier and reindexer (`bag`, on the record scanner
-`bag_scan`), the recorder node (`recorder_node`), replay (`replay`) and their QoS rules (`qos`).
-`bag` and `bag_scan` are plain Python; the nodes and `qos` import rclpy."""
+`bag_scan`), plain Python; the recorder node and replay, which import rclpy, in `aj_bag.ros`
+(their QoS rules are aj_ros.bag_qos)."""

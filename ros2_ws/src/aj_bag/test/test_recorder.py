@@ -389,7 +389,7 @@ def test_in_process_topics_parameter_and_late_weaker_publisher(tmp_path, ros_dom
     from std_msgs.msg import String
 
     from aj_bag.bag import bag_info, read_bag
-    from aj_bag.recorder_node import Recorder
+    from aj_bag.ros.recorder_node import Recorder
     contexts, executors = [Context(), Context()], []
     for c in contexts:
         rclpy.init(context=c)

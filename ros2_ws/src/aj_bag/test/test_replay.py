@@ -144,7 +144,7 @@ def test_recorded_bag_replays_to_the_same_messages(tmp_path, ros_domain):
     from rclpy.context import Context
 
     from aj_bag.bag import read_bag
-    from aj_bag.replay import replay
+    from aj_bag.ros.replay import replay
     from test_recorder import Talker, start_recorder
     bag = tmp_path / 'bag'
     talk = Talker(30, period=0.02)
@@ -198,7 +198,7 @@ def test_every_recorded_clock_value_is_sent(tmp_path, ros_domain):
     import rclpy
     from rclpy.context import Context
 
-    from aj_bag.replay import replay
+    from aj_bag.ros.replay import replay
     bag = make_bag(tmp_path / 'bag', ticks=20, lag=True)
     listener = Listener()
     context = Context()
@@ -241,13 +241,13 @@ def test_replay_user_errors_exit_2_with_one_line(tmp_path, ros_domain, args, wor
 
 
 def test_run_replay_returns_2_for_a_bad_bag(tmp_path, capsys):
-    from aj_bag.replay import run_replay
+    from aj_bag.ros.replay import run_replay
     assert run_replay(tmp_path / 'nope', 1.0) == 2
     assert capsys.readouterr().err.startswith('error: replay: ')
 
 
 def test_remap_moves_only_the_recorded_namespace():
-    from aj_bag.replay import _remap
+    from aj_bag.ros.replay import _remap
     assert _remap('/aj/step', '/aj', '/b') == '/b/step'
     assert _remap('/aj/tactician/verdict', '/aj', 'b/c') == '/b/c/tactician/verdict'
     assert _remap('/clock', '/aj', '/b') == '/clock'

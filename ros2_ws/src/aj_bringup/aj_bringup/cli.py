@@ -281,7 +281,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_replay(args) -> int:
-    from aj_bag.replay import run_replay
+    from aj_bag.ros.replay import run_replay
     return run_replay(args.bag, rate=args.rate)
 
 

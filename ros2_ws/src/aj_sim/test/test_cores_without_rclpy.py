@@ -82,7 +82,7 @@ def test_the_rule_finds_the_cores():
         assert module in CORES
     for module in ('aj_sim.ros.env_node', 'aj_sim.ros.convert', 'aj_judge.ros.judge_node',
                    'aj_agent.ros.node_common', 'aj_agent.ros.tactician_node',
-                   'aj_bag.recorder_node', 'aj_bag.replay', 'aj_bringup.graph'):
+                   'aj_bag.ros.recorder_node', 'aj_bag.ros.replay', 'aj_bringup.graph'):
         assert module not in CORES
 
 
