@@ -291,13 +291,15 @@ def figures(line: str) -> None:
 class Graph:
     """The node graph of a RunSpec started piece by piece in this process: the parameter file
     of `aj run` (graph.graph_params, optionally edited), the node processes
-    (procs.NodeGroup) and the runner node (graph.Runner) that counts the step events."""
+    (procs.NodeGroup) and the runner node (aj_bringup.ros.runner.Runner) that counts the step
+    events."""
 
     def __init__(self, spec, run_dir: Path, record: bool = True, edit=None, out=None):
         import io
         import yaml
         from aj_bringup import graph
         from aj_bringup.procs import NodeGroup
+        from aj_bringup.ros.runner import Runner
         self.spec = spec.validate()
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -315,7 +317,7 @@ class Graph:
             yaml.safe_dump(self.params, f, sort_keys=True)
         self.group = NodeGroup(specs, str(self.run_dir / 'logs'), env=graph._child_env())
         self.out = out if out is not None else io.StringIO()
-        self.runner = graph.Runner(self.spec, self.group, out=self.out)
+        self.runner = Runner(self.spec, self.group, graph.NAMESPACE, out=self.out)
         self.codes = None
 
     @property

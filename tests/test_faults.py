@@ -328,14 +328,16 @@ def test_the_runner_subscribes_step_only_once_it_hears_every_publisher_it_counts
     once its verdict, odom, cmd and status subscriptions have a publisher each, so a judge killed
     early cannot have said anything the runner missed (or after MATCH_TIMEOUT s, warned)."""
     import io
-    from aj_bringup.graph import Runner
+    from aj_bringup.graph import NAMESPACE
     from aj_bringup.presets import RunSpec
     from aj_bringup.procs import NodeGroup
+    from aj_bringup.ros.runner import Runner
     from aj_msgs.msg import JudgeVerdict, OptionChoice, PrimitiveCommand
     from nav_msgs.msg import Odometry
     from aj_ros import node_qos as qos
     out = io.StringIO()
-    runner = Runner(RunSpec(preset='shrl', episodes=1), NodeGroup([], '/tmp'), out=out)
+    runner = Runner(RunSpec(preset='shrl', episodes=1), NodeGroup([], '/tmp'), NAMESPACE,
+                    out=out)
     node, executor, close = probe_node('stand_in_publishers')
     try:
         assert runner.spec.judged_levels == ('tactician',)
@@ -351,7 +353,7 @@ def test_the_runner_subscribes_step_only_once_it_hears_every_publisher_it_counts
         assert 'warning' not in out.getvalue()
         # and with a publisher that never comes: subscribed after MATCH_TIMEOUT, warned
         lonely = Runner(RunSpec(preset='shrl', episodes=1, judges=('strategist',)),
-                        NodeGroup([], '/tmp'), out=out)
+                        NodeGroup([], '/tmp'), NAMESPACE, out=out)
         monkeypatch.setattr(lonely, 'MATCH_TIMEOUT', 0.3)
         try:
             assert wait_until(lambda: lonely.spin(0.05) or lonely._step is not None, 10)
@@ -447,41 +449,35 @@ class _FakeGroup:
         return [(n, n.code) for n in self.nodes]
 
 
-def _runner(group):
-    import io
-    from aj_bringup.graph import Runner
-    runner = Runner.__new__(Runner)   # no rclpy node: check_nodes only needs group and out
-    runner.group, runner.out = group, io.StringIO()
-    return runner
-
-
 @pytest.mark.parametrize('respawn', [False, True])
 def test_a_dead_node_is_restarted_at_most_max_restarts_times(respawn):
-    from aj_bringup.graph import MAX_RESTARTS, NodeDied
+    import io
+    from aj_bringup.graph import MAX_RESTARTS, NodeDied, check_nodes
     node = _FakeNode('tactician', respawn)
-    runner = _runner(_FakeGroup(node))
+    group, out = _FakeGroup(node), io.StringIO()
     for _ in range(MAX_RESTARTS if respawn else 0):
-        runner.check_nodes()
+        check_nodes(group, out)
     assert node.starts == (MAX_RESTARTS if respawn else 0)
     with pytest.raises(NodeDied) as err:
-        runner.check_nodes()
+        check_nodes(group, out)
     text = str(err.value)
     assert text.startswith("node 'tactician' exited with code -9 (killed by SIGKILL)")
     assert ('giving up' in text) == respawn and 'last words' in text
     if respawn:
-        assert runner.out.getvalue().count('restarting it') == MAX_RESTARTS
+        assert out.getvalue().count('restarting it') == MAX_RESTARTS
 
 
 def test_respawn_never_restarts_the_env_or_the_recorder(tmp_path):
-    from aj_bringup.graph import NodeDied, graph_nodes
+    import io
+    from aj_bringup.graph import NodeDied, check_nodes, graph_nodes
     from aj_bringup.presets import RunSpec
     specs = graph_nodes(RunSpec(preset='shrl', episodes=1), 'p.yaml', str(tmp_path / 'bag'),
                         respawn=True)
     assert {s.name for s in specs if not s.respawn} == {'env', 'recorder'}
-    runner = _runner(_FakeGroup(_FakeNode('env', False, code=1), _FakeNode('root', True)))
+    group = _FakeGroup(_FakeNode('env', False, code=1), _FakeNode('root', True))
     with pytest.raises(NodeDied, match=r"node 'env' exited with code 1 \(--respawn never "
                                        r'restarts the env\)'):
-        runner.check_nodes()
+        check_nodes(group, io.StringIO())
 
 
 @pytest.mark.parametrize('text', ['0', '-1', 'soon', 'nan', '1e9'])
