@@ -12,13 +12,14 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
 PACKAGES = ('aj_msgs', 'aj_vocab', 'aj_ros', 'aj_sim', 'aj_agent', 'aj_judge', 'aj_bag',
             'aj_analysis', 'aj_bringup')
-# Every executable of the graph table (docs/running.md), plus the command line.
+# Every executable of the graph table (docs/running.md), plus the command line; the recorder
+# and replay also under aj_bringup, their package before aj_bag.
 EXECUTABLES = {
     'aj_sim': ('env',),
     'aj_agent': ('random', 'flat', 'root', 'strategist', 'tactician'),
     'aj_judge': ('judge',),
     'aj_bag': ('recorder', 'replay'),
-    'aj_bringup': ('aj',),
+    'aj_bringup': ('aj', 'recorder', 'replay'),
 }
 
 
@@ -51,6 +52,22 @@ def test_ros2_run_stand_in_resolves_through_ament_index():
         cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert 'rc=2' in out.stdout
     assert "no executable 'nope' in package 'aj_bringup'" in out.stderr
+
+
+@pytest.mark.parametrize('package', ['aj_bag', 'aj_bringup'])
+def test_ros2_run_starts_the_recorder_and_replay_of_either_package(package):
+    """`ros2 run aj_bringup recorder` / `replay` (the names from before aj_bag) start the same
+    programs as `ros2 run aj_bag ...`: replay prints its usage, the recorder refuses a bad
+    parameter in its one line (exit code 2) before it records anything."""
+    out = subprocess.run(
+        ['bash', '-c', f'. ros2_ws/activate.sh && ros2 run {package} replay --help && '
+                       f'ros2 run {package} recorder --ros-args -p flush_messages:=0; '
+                       f'echo "rc=$?"'],
+        cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert out.stdout.startswith('usage: replay '), out.stdout + out.stderr
+    assert out.stdout.rstrip().endswith('rc=2'), out.stdout + out.stderr
+    assert out.stderr.strip().splitlines()[-1] == \
+        "error: recorder: parameter 'flush_messages': must be in [1, 1000000], got 0"
 
 
 def _samples():

@@ -26,6 +26,10 @@ setup(
     entry_points={
         'console_scripts': [
             'aj = aj_bringup.cli:main',
+            # The recorder and replay under their names from before aj_bag (the same mains as
+            # `ros2 run aj_bag recorder` / `replay`), so existing `ros2 run aj_bringup` lines work.
+            'recorder = aj_bag.ros.recorder_node:main',
+            'replay = aj_bag.ros.replay:main',
         ],
     },
 )
