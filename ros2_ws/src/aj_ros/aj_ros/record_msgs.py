@@ -52,45 +52,31 @@ def stamp_ns(stamp: Time) -> int:
 
 
 # Step events ------------------------------------------------------------------------------------
+#: The fields StepInfo and StepEvent share, each with the type it is read back as (the stamp is
+#: StepInfo.sim_time).
+STEP_FIELDS = {'tick': int, 'episode': int, 'command': int, 'reward': float, 'collision': bool,
+               'collisions': int, 'impact_speed': float, 'goal_reached': bool,
+               'battery_depleted': bool, 'battery': float, 'recharging': bool, 'done': bool,
+               'truncated': bool, 'velocity_x': float, 'velocity_y': float}
+#: The array fields they share, each with the type of its elements.
+STEP_ARRAYS = {'impact_speeds': float, 'impact_normal_speeds': float, 'impact_walls': int}
+
+
 def step_event(step: StepInfo, ns: int = None) -> StepEvent:
     """StepEvent from a StepInfo; stamp from `ns`, else from step.sim_time."""
-    msg = StepEvent()
+    msg = StepEvent(**{name: getattr(step, name) for name in STEP_FIELDS},
+                    **{name: list(getattr(step, name)) for name in STEP_ARRAYS})
     msg.header.stamp = time_msg(round(step.sim_time * 1e9) if ns is None else ns)
     msg.header.frame_id = MAP_FRAME
-    msg.tick = step.tick
-    msg.episode = step.episode
-    msg.command = step.command
-    msg.reward = step.reward
-    msg.collision = step.collision
-    msg.collisions = step.collisions
-    msg.impact_speed = step.impact_speed
-    msg.impact_speeds = list(step.impact_speeds)
-    msg.impact_normal_speeds = list(step.impact_normal_speeds)
-    msg.impact_walls = list(step.impact_walls)
-    msg.goal_reached = step.goal_reached
-    msg.battery_depleted = step.battery_depleted
-    msg.battery = step.battery
-    msg.recharging = step.recharging
-    msg.done = step.done
-    msg.truncated = step.truncated
-    msg.velocity_x = step.velocity_x
-    msg.velocity_y = step.velocity_y
     return msg
 
 
 def step_info(msg: StepEvent) -> StepInfo:
     """StepInfo from a StepEvent (exact: the core's float fields are float32 already)."""
-    return StepInfo(
-        tick=int(msg.tick), episode=int(msg.episode), command=int(msg.command),
-        reward=float(msg.reward), collision=bool(msg.collision), collisions=int(msg.collisions),
-        impact_speed=float(msg.impact_speed),
-        impact_speeds=tuple(float(v) for v in msg.impact_speeds),
-        impact_normal_speeds=tuple(float(v) for v in msg.impact_normal_speeds),
-        impact_walls=tuple(int(w) for w in msg.impact_walls),
-        goal_reached=bool(msg.goal_reached), battery_depleted=bool(msg.battery_depleted),
-        battery=float(msg.battery), recharging=bool(msg.recharging), done=bool(msg.done),
-        truncated=bool(msg.truncated), sim_time=stamp_ns(msg.header.stamp) / 1e9,
-        velocity_x=float(msg.velocity_x), velocity_y=float(msg.velocity_y))
+    return StepInfo(**{name: kind(getattr(msg, name)) for name, kind in STEP_FIELDS.items()},
+                    **{name: tuple(kind(v) for v in getattr(msg, name))
+                       for name, kind in STEP_ARRAYS.items()},
+                    sim_time=stamp_ns(msg.header.stamp) / 1e9)
 
 
 # Sensors ----------------------------------------------------------------------------------------

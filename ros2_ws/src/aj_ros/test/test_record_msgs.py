@@ -52,3 +52,13 @@ def test_message_type_per_level():
     assert record_msgs.message_type('root') is msgs.OptionChoice
     with pytest.raises(ValueError, match='level'):
         record_msgs.message_type('pilot')
+
+
+def test_the_step_tables_name_every_field_step_info_and_step_event_share():
+    """StepInfo <-> StepEvent goes by STEP_FIELDS and STEP_ARRAYS: a field added to both
+    without a row there would be dropped on the way."""
+    import dataclasses
+    from aj_vocab.records import StepInfo
+    shared = {f.name for f in dataclasses.fields(StepInfo)} - {'sim_time'}   # the stamp
+    assert set(record_msgs.STEP_FIELDS) | set(record_msgs.STEP_ARRAYS) == shared
+    assert set(msgs.StepEvent.get_fields_and_field_types()) - {'header'} == shared
