@@ -138,6 +138,16 @@ def _table_flags(parser) -> None:
                         help='alpha 0 and frozen judges: no learning updates')
 
 
+def _settings_flags(parser) -> None:
+    """--agent-config, --sim-config, --judge-config FILE (aj run and aj experiment alike)."""
+    parser.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
+                        help='agent settings (YAML: flat/tactician/strategist/root sections)')
+    parser.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
+                        help=SIM_CONFIG_HELP)
+    parser.add_argument('--judge-config', type=_existing_file, default=None, metavar='FILE',
+                        help=JUDGE_CONFIG_HELP)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from aj_bringup.presets import PRESETS
     parser = _Parser(prog='aj', description='Actor-judge: safe exploration for hierarchical RL.')
@@ -161,12 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--battery', action='store_true', help='battery model on')
     run.add_argument('--max-steps', type=_positive_int, default=None,
                      help='episode step cap [command intervals]')
-    run.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
-                     help='agent settings (YAML: flat/tactician/strategist/root sections)')
-    run.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
-                     help=SIM_CONFIG_HELP)
-    run.add_argument('--judge-config', type=_existing_file, default=None, metavar='FILE',
-                     help=JUDGE_CONFIG_HELP)
+    _settings_flags(run)
     run.add_argument('--out', default=None, help='run folder (bag in OUT/bag/)')
     run.add_argument('--no-record', action='store_true', help='do not record a bag')
     run.add_argument('--respawn', action='store_true',
@@ -183,12 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument('--battery', action='store_true')
     exp.add_argument('--world', type=_world, default=None, metavar='WORLD')
     exp.add_argument('--max-steps', type=_positive_int, default=None)
-    exp.add_argument('--agent-config', type=_existing_file, default=None, metavar='FILE',
-                     help='agent settings (YAML: flat/tactician/strategist/root sections)')
-    exp.add_argument('--sim-config', type=_existing_file, default=None, metavar='FILE',
-                     help=SIM_CONFIG_HELP)
-    exp.add_argument('--judge-config', type=_existing_file, default=None, metavar='FILE',
-                     help=JUDGE_CONFIG_HELP)
+    _settings_flags(exp)
     exp.add_argument('--out', default=None)
     exp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
     exp.add_argument('--save-tables', action='store_true',
