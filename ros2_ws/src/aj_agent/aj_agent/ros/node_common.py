@@ -230,6 +230,12 @@ class AgentNode(Node):
         self._emit(self.driver.on_step(record_msgs.stamp_ns(msg.header.stamp),
                                        record_msgs.step_info(msg)))
 
+    def _on_lower_status(self, msg) -> None:
+        """The status of the level below (an ended option: the strategist's of the tactician,
+        the root's of the strategist)."""
+        self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
+                                         convert.termination_from_msg(msg)))
+
     def _on_verdict(self, msg) -> None:
         try:
             verdict = record_msgs.verdict_from_msg(msg)

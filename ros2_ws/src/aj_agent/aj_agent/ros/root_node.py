@@ -33,13 +33,7 @@ class RootNode(AgentNode):
         return RootDriver(core, self.judged, self.mode == 'lockstep')
 
     def subscribe_inputs(self, option_type) -> None:
-        from aj_agent.ros import convert
-        from aj_ros import record_msgs
-
-        def on_status(msg):
-            self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
-                                             convert.termination_from_msg(msg)))
-        self.subscribe(option_type, 'strategist/status', on_status)
+        self.subscribe(option_type, 'strategist/status', self._on_lower_status)
 
     def describe(self) -> str:
         return f', battery {self.battery}'

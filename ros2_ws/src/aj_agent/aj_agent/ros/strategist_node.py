@@ -45,18 +45,11 @@ class StrategistNode(AgentNode):
         return StrategistDriver(core, self.judged, self.mode == 'lockstep')
 
     def subscribe_inputs(self, option_type) -> None:
-        from aj_agent.ros import convert
-        from aj_ros import record_msgs
-
-        def on_status(msg):
-            self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
-                                             convert.termination_from_msg(msg)))
-
         def on_root_option(msg):
             if not msg.terminated:
                 self._emit(self.driver.on_root_option(int(msg.option), int(msg.tick),
                                                       int(msg.episode)))
-        self.subscribe(option_type, 'tactician/status', on_status)
+        self.subscribe(option_type, 'tactician/status', self._on_lower_status)
         self.subscribe(option_type, 'root_option', on_root_option)
 
     def describe(self) -> str:
