@@ -1,5 +1,6 @@
-"""Helpers for the reliability tests (issue 8): start `aj run` or a NodeGroup, find and break
-its node processes, read what they left behind.
+"""Helpers for the tests that start processes (every test may import it: pytest.ini puts tests/
+on the path): start `aj run` or a NodeGroup, find and break its node processes, stop a child
+process, read what they left behind (the reliability tests of issue 8 first).
 
 Node processes are found through /proc by their command line (`__node:=<name>` plus the run's
 own parameter file, so two runs on one machine never mix). Only `probe_node` imports rclpy, when
@@ -66,6 +67,19 @@ def child_env(**extra) -> dict:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     env.update({k: str(v) for k, v in extra.items()})
     return env
+
+
+def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int:
+    """Stop a child process as Ctrl-C would: SIGINT, and SIGKILL if it still runs `timeout` s
+    later (a process that has exited already is left alone). Return its exit code."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
 
 
 class AjRun:
@@ -138,13 +152,7 @@ class AjRun:
 
     def close(self) -> None:
         """Kill what is left (a failed test must not leave processes behind)."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(10)
+        stop_process(self.proc, 20)
         kill_nodes(self.params_file)
 
 

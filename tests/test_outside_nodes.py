@@ -10,13 +10,12 @@ what they check.
 import math
 from pathlib import Path
 import re
-import signal
 import subprocess
 import time
 
 import pytest
 
-from graphkit import AjRun, child_env, probe_node, wait_until
+from graphkit import AjRun, child_env, probe_node, stop_process, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / 'ros2_ws' / 'install'
@@ -56,13 +55,7 @@ class NodeProcess:
         return self.log_path.read_text(errors='replace')
 
     def stop(self) -> str:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
         return self.log()
 
 

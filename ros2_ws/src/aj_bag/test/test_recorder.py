@@ -234,13 +234,8 @@ class Talker:
         raise AssertionError(f'talker: no {word} in {timeout} s: ' + '\n'.join(self.lines[-20:]))
 
     def stop(self):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        from graphkit import stop_process  # here: the talker script has no tests/ on its path
+        stop_process(self.proc)
 
 
 def start_recorder(bag, log_path, *params):

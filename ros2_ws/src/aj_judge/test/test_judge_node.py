@@ -6,7 +6,6 @@ node's verdicts and outputs against the core (LevelJudge with the same seed) dec
 
 import math
 import os
-import signal
 import subprocess
 import time
 from pathlib import Path
@@ -28,6 +27,8 @@ from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from aj_ros.node_qos import DECISION as DECISION_QOS  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
+
+from graphkit import stop_process  # noqa: E402
 
 JudgeVerdict = msg_module.JudgeVerdict
 OptionChoice = msg_module.OptionChoice
@@ -75,15 +76,9 @@ class JudgeProcess:
         return self.log.read_text()
 
     def stop(self) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        code = stop_process(self.proc)
         self._log_file.close()
-        return self.proc.returncode
+        return code
 
 
 class Harness:

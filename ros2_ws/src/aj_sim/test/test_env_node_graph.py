@@ -8,7 +8,6 @@ every test fails and says so.
 import math
 import os
 from pathlib import Path
-import signal
 import subprocess
 import time
 
@@ -29,6 +28,8 @@ from aj_sim.env import UavEnv  # noqa: E402
 from aj_sim.world import load_world  # noqa: E402
 from aj_vocab.seeding import component_rng  # noqa: E402
 
+from graphkit import child_env, stop_process  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[4]
 EXE = REPO / 'ros2_ws' / 'install' / 'aj_sim' / 'lib' / 'aj_sim' / 'env'
 EXECUTABLES = [EXE]
@@ -40,12 +41,6 @@ DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.BEST_EFFORT)
-
-
-def child_env():
-    env = dict(os.environ)
-    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
-    return env
 
 
 def start_env(tmp_path, **params):
@@ -60,13 +55,7 @@ def start_env(tmp_path, **params):
 
 
 def stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    stop_process(proc)
     proc.log_file.seek(0)
     return proc.log_file.read()
 
