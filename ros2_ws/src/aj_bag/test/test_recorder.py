@@ -6,6 +6,7 @@ a topic outside the namespace; it starts only once the recorder's subscriptions 
 Bags are read back with two independent readers: rosbags' AnyReader and mcap + mcap_ros2.
 """
 
+import contextlib
 import math
 import os
 import signal
@@ -238,6 +239,22 @@ class Talker:
         stop_process(self.proc)
 
 
+@contextlib.contextmanager
+def recording(bag, log_path, ticks, period=0.02):
+    """A talker of `ticks` ticks every `period` s and a recorder into `bag` (log at `log_path`),
+    the talker READY (it has matched the recorder); both stopped on the way out."""
+    talk = Talker(ticks, period=period)
+    rec, log = start_recorder(bag, log_path)
+    try:
+        talk.wait_for('READY', 60)
+        yield talk, rec
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+        talk.stop()
+        log.close()
+
+
 def start_recorder(bag, log_path, *params):
     args = [RECORDER, '--ros-args', '-p', f'output:={bag}', '-p', 'preset:=test']
     for p in params:
@@ -441,20 +458,12 @@ def test_signal_closes_a_complete_bag(tmp_path, ros_domain, sig):
     from rosbags.interfaces import QosDurability, QosReliability
     ticks = 60
     bag = tmp_path / 'bag'
-    talk = Talker(ticks, period=0.02)
-    rec, log = start_recorder(bag, tmp_path / 'recorder.log')
-    try:
-        talk.wait_for('READY', 60)
+    with recording(bag, tmp_path / 'recorder.log', ticks) as (talk, rec):
         talk.wait_for('ACKED', 90)
         time.sleep(0.5)  # acknowledged by DDS: give the recorder's executor time to write
         assert rec.poll() is None
         rec.send_signal(sig)
         assert rec.wait(timeout=30) == 0
-    finally:
-        if rec.poll() is None:
-            rec.kill()
-        talk.stop()
-        log.close()
     output = (tmp_path / 'recorder.log').read_text()
     assert (bag / 'metadata.yaml').is_file()
 
@@ -488,21 +497,13 @@ def test_sigkill_then_reindex_recovers_what_was_flushed(tmp_path, ros_domain):
     ticks, period, kill_at = 500, 0.01, 320
     margin = 2.0  # [s] flush_period is 0.5 s: everything older than this must be on disk
     bag = tmp_path / 'bag'
-    talk = Talker(ticks, period=period)
-    rec, log = start_recorder(bag, tmp_path / 'recorder.log')
-    try:
-        talk.wait_for('READY', 60)
+    with recording(bag, tmp_path / 'recorder.log', ticks, period) as (talk, rec):
         while kill_at not in talk.ticks:
             assert talk.proc.poll() is None, talk.lines[-5:]
             time.sleep(0.005)
         rec.send_signal(signal.SIGKILL)
         killed = time.time()
         rec.wait(timeout=10)
-    finally:
-        if rec.poll() is None:
-            rec.kill()
-        talk.stop()
-        log.close()
     assert not (bag / 'metadata.yaml').exists()
     # indexed reading fails, with a clear message from ours
     with pytest.raises(BagError, match='reindex'):

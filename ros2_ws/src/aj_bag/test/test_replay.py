@@ -145,21 +145,13 @@ def test_recorded_bag_replays_to_the_same_messages(tmp_path, ros_domain):
 
     from aj_bag.bag import read_bag
     from aj_bag.ros.replay import replay
-    from test_recorder import Talker, start_recorder
+    from test_recorder import recording
     bag = tmp_path / 'bag'
-    talk = Talker(30, period=0.02)
-    rec, log = start_recorder(bag, tmp_path / 'recorder.log')
-    try:
-        talk.wait_for('READY', 60)
+    with recording(bag, tmp_path / 'recorder.log', 30) as (talk, rec):
         talk.wait_for('ACKED', 90)
         time.sleep(0.5)
         rec.send_signal(2)
         assert rec.wait(timeout=30) == 0
-    finally:
-        if rec.poll() is None:
-            rec.kill()
-        talk.stop()
-        log.close()
     recorded = {}
     for m in read_bag(bag):
         recorded.setdefault(m.topic, []).append(m)
