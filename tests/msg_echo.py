@@ -1,30 +1,24 @@
-"""Echo node for test_workspace: republishes every aj_msgs message it gets, `in/X` -> `out/X`."""
+"""Echo node for test_workspace: republishes every aj_msgs message it gets, `in/X` -> `out/X`.
+Started and stopped like every node of ours (aj_ros.node_main.run)."""
 
 import sys
 
 import aj_msgs.msg
-import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from aj_ros import node_main
 
 TYPES = ('PrimitiveCommand', 'StepEvent', 'EpisodeSummary', 'OptionChoice', 'JudgeVerdict')
 
 
-def main() -> int:
-    rclpy.init(args=sys.argv)
-    node = rclpy.create_node('aj_msg_echo')
-    for name in TYPES:
-        msg_type = getattr(aj_msgs.msg, name)
-        pub = node.create_publisher(msg_type, f'out/{name}', 10)
-        node.create_subscription(msg_type, f'in/{name}', pub.publish, 10)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+class Echo(Node):
+    def __init__(self):
+        super().__init__('aj_msg_echo')
+        for name in TYPES:
+            msg_type = getattr(aj_msgs.msg, name)
+            pub = self.create_publisher(msg_type, f'out/{name}', 10)
+            self.create_subscription(msg_type, f'in/{name}', pub.publish, 10)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    node_main.run(Echo, sys.argv, executor='single')
