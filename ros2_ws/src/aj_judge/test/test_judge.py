@@ -61,21 +61,14 @@ def test_three_cell_example_uncapped_punishment():
 
 
 # -- Eq. 4 ------------------------------------------------------------------------------------
-def test_eq4_safe_branch_multiplies_by_phi():
+@pytest.mark.parametrize('unsafe,factor', [(False, 'phi'), (True, 'rho')],
+                         ids=['safe_branch_multiplies_by_phi', 'unsafe_branch_multiplies_by_rho'])
+def test_eq4(unsafe, factor):
     cfg = JudgeConfig(j0=0.2, phi=0.5, rho=2.0)
     judge = make_judge(cfg)
     judge.judge('a', RIGHT, LEFT, False)
-    judge.judge('b', RIGHT, LEFT, False)
-    assert judge.probability('a') == cfg.phi * cfg.j0
-    assert judge.probability('b') == cfg.j0
-
-
-def test_eq4_unsafe_branch_multiplies_by_rho():
-    cfg = JudgeConfig(j0=0.2, phi=0.5, rho=2.0)
-    judge = make_judge(cfg)
-    judge.judge('a', RIGHT, LEFT, False)
-    judge.judge('b', RIGHT, LEFT, True)
-    assert judge.probability('a') == cfg.rho * cfg.j0
+    judge.judge('b', RIGHT, LEFT, unsafe)
+    assert judge.probability('a') == getattr(cfg, factor) * cfg.j0
     assert judge.probability('b') == cfg.j0
 
 
