@@ -138,15 +138,9 @@ class Sarsa:
 
     # -- updates ------------------------------------------------------------------------------
     def update(self, s: int, a: int, r: float, s2: int, a2: int, terminal: bool = False) -> None:
-        """One SARSA update (Eq. 3); a terminal transition bootstraps on nothing."""
-        if self.greedy:
-            return
-        q, alpha, gamma, n = self._flat, self._alpha, self._gamma, self.n_actions
-        sa = s * n + a  # q[s, a]
-        if terminal:
-            q[sa] += alpha * (r - q[sa])
-        else:
-            q[sa] += alpha * (r + gamma * q[s2 * n + a2] - q[sa])  # Eq. 3
+        """One SARSA update (Eq. 3): the SMDP update over one tick (gamma ** 1 is gamma);
+        a terminal transition bootstraps on nothing."""
+        self.smdp_update(s, a, r, 1, s2, a2, terminal)
 
     def smdp_update(self, s: int, o: int, discounted_reward: float, duration: int, s2: int,
                     o2: int, terminal: bool = False) -> None:
@@ -196,8 +190,6 @@ class Sarsa:
                 self.smdp_update(s, action, reward, duration, s2, 0, terminal=True)
             elif a2 is None:
                 self.truncated_update(s, action, reward, s2, duration)
-            elif duration == 1:
-                self.update(s, action, reward, s2, a2)
             else:
                 self.smdp_update(s, action, reward, duration, s2, a2)
             if proposed == executed:
