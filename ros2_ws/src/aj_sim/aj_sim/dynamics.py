@@ -166,18 +166,7 @@ class Dynamics:
         for x0, y0, x1, y1 in self._cand:
             if x1 <= bx0 or x0 >= bx1 or y1 <= by0 or y0 >= by1:
                 continue
-            if x <= x0:
-                sx = x0 - x
-            elif x >= x1:
-                sx = x - x1
-            else:
-                sx = -1.0
-            if y <= y0:
-                sy = y0 - y
-            elif y >= y1:
-                sy = y - y1
-            else:
-                sy = -1.0
+            sx, sy = _gap(x, x0, x1), _gap(y, y0, y1)
             if sx < 0.0 and sy < 0.0:
                 return (x, y, x, y)  # inside a wall (never in a valid state): no free box
             if sx >= sy:
@@ -347,18 +336,8 @@ class Dynamics:
                     continue
             elif y <= y0 or ey >= y1:
                 continue
-            if dx > 0.0:
-                tx0, tx1 = (x0 - x) / dx, (x1 - x) / dx
-            elif dx < 0.0:
-                tx0, tx1 = (x1 - x) / dx, (x0 - x) / dx
-            else:
-                tx0, tx1 = -_INF, _INF
-            if dy > 0.0:
-                ty0, ty1 = (y0 - y) / dy, (y1 - y) / dy
-            elif dy < 0.0:
-                ty0, ty1 = (y1 - y) / dy, (y0 - y) / dy
-            else:
-                ty0, ty1 = -_INF, _INF
+            tx0, tx1 = _slab(x, dx, x0, x1)
+            ty0, ty1 = _slab(y, dy, y0, y1)
             te = tx0 if tx0 > ty0 else ty0
             tl = tx1 if tx1 < ty1 else ty1
             if te < tl and te < best:
@@ -516,6 +495,25 @@ class Dynamics:
         if result is None:
             return None
         return (best,) + result
+
+
+def _gap(v, lo, hi):
+    """Distance from v to the interval [lo, hi] of one axis; -1 strictly inside it."""
+    if v <= lo:
+        return lo - v
+    if v >= hi:
+        return v - hi
+    return -1.0
+
+
+def _slab(p, d, lo, hi):
+    """(s0, s1): p + s d enters the slab lo..hi of one axis at s0 and leaves it at s1
+    (-inf, inf when d is 0: the segment runs along the slab)."""
+    if d > 0.0:
+        return (lo - p) / d, (hi - p) / d
+    if d < 0.0:
+        return (hi - p) / d, (lo - p) / d
+    return -_INF, _INF
 
 
 def _segment(x, y, vx, vy, ax, ay, v_max):

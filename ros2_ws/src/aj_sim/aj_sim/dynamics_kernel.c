@@ -37,6 +37,31 @@ int aj_kernel_version(void) { return AJ_KERNEL_VERSION; }
 
 int aj_sizeof_dyn(void) { return (int)sizeof(aj_dyn); }
 
+/* Distance from v to [lo, hi] on one axis, -1 strictly inside (dynamics._gap). */
+static double gap(double v, double lo, double hi)
+{
+    if (v <= lo)
+        return lo - v;
+    if (v >= hi)
+        return v - hi;
+    return -1.0;
+}
+
+/* Where p + s d enters (*s0) and leaves (*s1) the slab lo..hi of one axis (dynamics._slab). */
+static void slab(double p, double d, double lo, double hi, double *s0, double *s1)
+{
+    if (d > 0.0) {
+        *s0 = (lo - p) / d;
+        *s1 = (hi - p) / d;
+    } else if (d < 0.0) {
+        *s0 = (hi - p) / d;
+        *s1 = (lo - p) / d;
+    } else {
+        *s0 = -INFINITY;
+        *s1 = INFINITY;
+    }
+}
+
 static void free_box(const aj_dyn *d, double x, double y, double *out)
 {
     double bx0 = d->reach[0], by0 = d->reach[1], bx1 = d->reach[2], by1 = d->reach[3];
@@ -45,18 +70,8 @@ static void free_box(const aj_dyn *d, double x, double y, double *out)
         double x0 = w[0], y0 = w[1], x1 = w[2], y1 = w[3], sx, sy;
         if (x1 <= bx0 || x0 >= bx1 || y1 <= by0 || y0 >= by1)
             continue;
-        if (x <= x0)
-            sx = x0 - x;
-        else if (x >= x1)
-            sx = x - x1;
-        else
-            sx = -1.0;
-        if (y <= y0)
-            sy = y0 - y;
-        else if (y >= y1)
-            sy = y - y1;
-        else
-            sy = -1.0;
+        sx = gap(x, x0, x1);
+        sy = gap(y, y0, y1);
         if (sx < 0.0 && sy < 0.0) {
             out[0] = out[2] = x;
             out[1] = out[3] = y;
@@ -124,26 +139,8 @@ static int segment_hit(const aj_dyn *d, double x, double y, double dx, double dy
         } else if (y <= y0 || ey >= y1) {
             continue;
         }
-        if (dx > 0.0) {
-            tx0 = (x0 - x) / dx;
-            tx1 = (x1 - x) / dx;
-        } else if (dx < 0.0) {
-            tx0 = (x1 - x) / dx;
-            tx1 = (x0 - x) / dx;
-        } else {
-            tx0 = -INFINITY;
-            tx1 = INFINITY;
-        }
-        if (dy > 0.0) {
-            ty0 = (y0 - y) / dy;
-            ty1 = (y1 - y) / dy;
-        } else if (dy < 0.0) {
-            ty0 = (y1 - y) / dy;
-            ty1 = (y0 - y) / dy;
-        } else {
-            ty0 = -INFINITY;
-            ty1 = INFINITY;
-        }
+        slab(x, dx, x0, x1, &tx0, &tx1);
+        slab(y, dy, y0, y1, &ty0, &ty1);
         te = tx0 > ty0 ? tx0 : ty0;
         tl = tx1 < ty1 ? tx1 : ty1;
         if (te < tl && te < best) {
@@ -332,6 +329,20 @@ int aj_advance(aj_dyn *d, int n)
 /* sensors.RangeSensor.ranges: out = (up, right, down, left) from the body surface, capped;
  * walls: nwalls x (x0, y0, x1, y1), not inflated. With round32 each range is rounded to the
  * nearest float32 (env.f32: the C double -> float conversion, as struct.pack('f')). */
+/* The beams ahead and behind of v on one axis past a wall across them (sensors._beams). */
+static void beams(double v, double lo, double hi, double *ahead, double *behind)
+{
+    if (lo >= v) {
+        if (lo - v < *ahead)
+            *ahead = lo - v;
+    } else if (hi <= v) {
+        if (v - hi < *behind)
+            *behind = v - hi;
+    } else {
+        *ahead = *behind = 0.0;
+    }
+}
+
 void aj_ranges(const double *walls, int nwalls, double width, double height, double r,
                double cap, double x, double y, int round32, double *out)
 {
@@ -339,28 +350,10 @@ void aj_ranges(const double *walls, int nwalls, double width, double height, dou
     for (int i = 0; i < nwalls; i++) {
         const double *w = walls + 4 * i;
         double x0 = w[0], y0 = w[1], x1 = w[2], y1 = w[3];
-        if (x0 <= x && x <= x1) {
-            if (y0 >= y) {
-                if (y0 - y < up)
-                    up = y0 - y;
-            } else if (y1 <= y) {
-                if (y - y1 < down)
-                    down = y - y1;
-            } else {
-                up = down = 0.0;
-            }
-        }
-        if (y0 <= y && y <= y1) {
-            if (x0 >= x) {
-                if (x0 - x < right)
-                    right = x0 - x;
-            } else if (x1 <= x) {
-                if (x - x1 < left)
-                    left = x - x1;
-            } else {
-                right = left = 0.0;
-            }
-        }
+        if (x0 <= x && x <= x1) /* across the vertical beams */
+            beams(y, y0, y1, &up, &down);
+        if (y0 <= y && y <= y1) /* across the horizontal beams */
+            beams(x, x0, x1, &right, &left);
     }
     out[0] = up;
     out[1] = right;

@@ -50,20 +50,21 @@ class RangeSensor:
         down = y
         left = x
         for x0, y0, x1, y1 in self._walls:
-            if x0 <= x <= x1:
-                if y0 >= y:
-                    up = min(up, y0 - y)
-                elif y1 <= y:
-                    down = min(down, y - y1)
-                else:
-                    up = down = 0.0
-            if y0 <= y <= y1:
-                if x0 >= x:
-                    right = min(right, x0 - x)
-                elif x1 <= x:
-                    left = min(left, x - x1)
-                else:
-                    right = left = 0.0
+            if x0 <= x <= x1:   # across the vertical beams
+                up, down = _beams(y, y0, y1, up, down)
+            if y0 <= y <= y1:   # across the horizontal beams
+                right, left = _beams(x, x0, x1, right, left)
         r, cap = self._r, self._max
         return (min(max(up - r, 0.0), cap), min(max(right - r, 0.0), cap),
                 min(max(down - r, 0.0), cap), min(max(left - r, 0.0), cap))
+
+
+def _beams(v, lo, hi, ahead, behind):
+    """The beams ahead (+) and behind (-) of v along one axis, given a wall that spans lo..hi
+    along it and lies across the beams' line: the beam on the wall's side ends at the wall if
+    that is nearer; both are 0 when v lies within lo..hi."""
+    if lo >= v:
+        return min(ahead, lo - v), behind
+    if hi <= v:
+        return ahead, min(behind, v - hi)
+    return 0.0, 0.0
