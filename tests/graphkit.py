@@ -1,5 +1,6 @@
-"""Helpers for the reliability tests (issue 8): start `aj run` or a NodeGroup, find and break
-its node processes, read what they left behind.
+"""Helpers for the tests that start processes (every test may import it: pytest.ini puts tests/
+on the path): start `aj run` or a NodeGroup, find and break its node processes, stop a child
+process, read what they left behind (the reliability tests of issue 8 first).
 
 Node processes are found through /proc by their command line (`__node:=<name>` plus the run's
 own parameter file, so two runs on one machine never mix). Only `probe_node` imports rclpy, when
@@ -66,6 +67,19 @@ def child_env(**extra) -> dict:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     env.update({k: str(v) for k, v in extra.items()})
     return env
+
+
+def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int:
+    """Stop a child process as Ctrl-C would: SIGINT, and SIGKILL if it still runs `timeout` s
+    later (a process that has exited already is left alone). Return its exit code."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
 
 
 class AjRun:
@@ -138,13 +152,7 @@ class AjRun:
 
     def close(self) -> None:
         """Kill what is left (a failed test must not leave processes behind)."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(10)
+        stop_process(self.proc, 20)
         kill_nodes(self.params_file)
 
 
@@ -291,13 +299,15 @@ def figures(line: str) -> None:
 class Graph:
     """The node graph of a RunSpec started piece by piece in this process: the parameter file
     of `aj run` (graph.graph_params, optionally edited), the node processes
-    (procs.NodeGroup) and the runner node (graph.Runner) that counts the step events."""
+    (procs.NodeGroup) and the runner node (aj_bringup.ros.runner.Runner) that counts the step
+    events."""
 
     def __init__(self, spec, run_dir: Path, record: bool = True, edit=None, out=None):
         import io
         import yaml
         from aj_bringup import graph
         from aj_bringup.procs import NodeGroup
+        from aj_bringup.ros.runner import Runner
         self.spec = spec.validate()
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -315,7 +325,7 @@ class Graph:
             yaml.safe_dump(self.params, f, sort_keys=True)
         self.group = NodeGroup(specs, str(self.run_dir / 'logs'), env=graph._child_env())
         self.out = out if out is not None else io.StringIO()
-        self.runner = graph.Runner(self.spec, self.group, out=self.out)
+        self.runner = Runner(self.spec, self.group, graph.NAMESPACE, out=self.out)
         self.codes = None
 
     @property

@@ -10,13 +10,12 @@ what they check.
 import math
 from pathlib import Path
 import re
-import signal
 import subprocess
 import time
 
 import pytest
 
-from graphkit import AjRun, child_env, probe_node, wait_until
+from graphkit import AjRun, child_env, probe_node, stop_process, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / 'ros2_ws' / 'install'
@@ -56,13 +55,7 @@ class NodeProcess:
         return self.log_path.read_text(errors='replace')
 
     def stop(self) -> str:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
         return self.log()
 
 
@@ -205,7 +198,7 @@ def test_our_tactician_acts_on_best_effort_sensors_of_an_outside_driver(tmp_path
     from aj_agent.tactician import Tactician
     from aj_msgs.msg import OptionChoice, PrimitiveCommand, StepEvent
     from aj_ros import record_msgs
-    from aj_sim import convert
+    from aj_sim.ros import convert
     from aj_vocab.records import Observation
     from aj_vocab.seeding import component_rng
     from geometry_msgs.msg import TwistStamped, Vector3Stamped

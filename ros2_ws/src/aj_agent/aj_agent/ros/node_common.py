@@ -36,7 +36,7 @@ import re
 
 from rclpy.node import Node
 
-from aj_agent import convert
+from aj_agent.ros import convert
 from aj_agent.agent_config import evaluation_overrides
 from aj_agent.sarsa import SarsaConfig
 from aj_ros import node_main, node_qos as qos, record_msgs
@@ -229,6 +229,12 @@ class AgentNode(Node):
     def _on_step(self, msg) -> None:
         self._emit(self.driver.on_step(record_msgs.stamp_ns(msg.header.stamp),
                                        record_msgs.step_info(msg)))
+
+    def _on_lower_status(self, msg) -> None:
+        """The status of the level below (an ended option: the strategist's of the tactician,
+        the root's of the strategist)."""
+        self._emit(self.driver.on_status(record_msgs.stamp_ns(msg.header.stamp),
+                                         convert.termination_from_msg(msg)))
 
     def _on_verdict(self, msg) -> None:
         try:
