@@ -1,4 +1,6 @@
-# The defaults before the learning family (docs/design-notes.md, "Learning").
-flat: {gamma: 0.95, q_init: -20.0}
+# The defaults before the learning family (docs/design-notes.md, "Learning"), written out against
+# today's defaults.
+flat: {alpha: 0.2, gamma: 0.95, q_init: -20.0, range_thresholds: [1.0, 2.5],
+       velocity_magnitudes: [0.3, 0.9]}
 tactician: {bounce_subgoal: true}
 strategist: {alpha: 0.2, q_init: 0.0}

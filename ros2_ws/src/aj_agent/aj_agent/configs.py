@@ -24,12 +24,12 @@ class FlatConfig:
     """Flat SARSA agent (Section V.B)."""
 
     #: SARSA hyper-parameters (Table 1: epsilon 0.05).
-    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.2, gamma=0.99,
+    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.1, gamma=0.995,
                                                                    q_init=-100.0))
     #: Range bin edges Critical|Close|Far [m].
     range_thresholds: Tuple[float, ...] = (1.0, 2.5)
     #: Velocity magnitude edges still|slow|fast per axis [m/s].
-    velocity_magnitudes: Tuple[float, ...] = (0.3, 0.9)
+    velocity_magnitudes: Tuple[float, ...] = (0.3, 1.2)
 
     def validate(self) -> 'FlatConfig':
         self.sarsa.validate()

@@ -56,7 +56,7 @@ def test_subgoal_along_ignores_sideways_drift():
 
 
 def test_framed_tactician_learns_in_its_strategy_frame():
-    cfg = TacticianConfig(frame='strategy', stationary_along=True,
+    cfg = TacticianConfig(frame='strategy', stationary_along=True, subgoal_reward=20.0,
                           sarsa=SarsaConfig(alpha=0.5, gamma=0.9, q_init=-5.0))
     tact = Tactician(cfg, component_rng(1, 'tactician'))
     assert all(t.q.shape == (675, 4) for t in tact.tables)
@@ -128,6 +128,12 @@ def test_shipped_settings_files_load():
     landmark = agent_config.load(config / 'landmark.yaml').hierarchy.strategist
     assert (landmark.use_ranges, landmark.landmark_cell, landmark.sarsa.q_init) == \
         (False, 2.5, -100.0)
+    tuned = agent_config.load(config / 'tuned_calibrated.yaml')
+    winners = Path(__file__).resolve().parents[4] / 'docs' / 'tuning' / 'settings'
+    for section, winner in (('flat', 'flat'), ('tactician', 'hrl'), ('strategist', 'hrl')):
+        # the shipped file is the two tunes' winners, as committed with their tables
+        assert tuned.raw[section] == \
+            agent_config.load(winners / f'tune_calibrated_{winner}_winner.yaml').raw[section]
 
 
 def test_root_offers_recharge_only_below_a_full_battery():

@@ -80,8 +80,8 @@ def test_a_bounce_ends_no_strategy_at_its_subgoal_unless_bounce_subgoal():
 
 def test_three_step_option_reports_discounted_reward_and_strategist_smdp_update():
     t = tactician()
-    strategist = Strategist(StrategistConfig(sarsa=SarsaConfig(alpha=0.5, gamma=0.9)),
-                            np.random.default_rng(1))
+    strategist = Strategist(StrategistConfig(sarsa=SarsaConfig(alpha=0.5, gamma=0.9),
+                                             history=1), np.random.default_rng(1))
     first = t.observe(0, 0, FAR, Step(0))
     assert strategist.on_strategy_end(first).reason == REASON_NONE
     strategist.start_option(EXPLORE, 0)

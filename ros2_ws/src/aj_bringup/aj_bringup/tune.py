@@ -46,6 +46,9 @@ from aj_judge.presets import ROWS
 LEARNERS = {'flat': ('flat',), 'hrl': ('tactician', 'strategist', 'root')}
 #: Settings the paper fixes (Table 1: epsilon 0.05); a space may not search them.
 FIXED = ('epsilon',)
+#: Range bins whose number the paper fixes (Section IV: sensor resolution 3, Critical, Close,
+#: Far): a space may move their two edges, not add a level.
+THREE_LEVELS = ('agent.flat.range_thresholds', 'agent.tactician.range_thresholds')
 SAMPLERS = ('grid', 'random', 'lhs', 'tpe')
 SPACE_KEYS = ('axes',)
 #: What `aj tune` searches: a learner's settings, or the judge's open choices.
@@ -198,6 +201,10 @@ def load_space(path: str, learner: str, base: RunSpec, level: str | None = None)
         elif parts[2] in FIXED:
             raise ValueError(f'{path}: {where}: fixed by the paper (Table 1), not searched')
         axis = _parse_axis(path, key, value)
+        if key in THREE_LEVELS and any(not isinstance(v, list) or len(v) != 2
+                                       for v in axis.values):
+            raise ValueError(f'{path}: {where}: the paper fixes three range levels (Section IV):'
+                             f' give two edges each')
         if axis.kind == 'grid':
             for choice in axis.values:
                 _check_point(path, base, {key: choice}, folder, where)

@@ -64,6 +64,8 @@ def test_the_search_prefers_the_setting_known_to_be_better(tmp_path):
 @pytest.mark.parametrize('body, flags, message', [
     ('axes: {agent.flat.epsilon: [0.05, 0.9]}', (), 'fixed by the paper'),
     ('axes: {agent.tactician.q_init: [0.0]}', (), 'flat reads the sections flat'),
+    ('axes: {agent.flat.range_thresholds: [[1.0, 2.5], [0.75, 1.5, 3.0]]}', (),
+     'the paper fixes three range levels'),
     ('axes: {agent.flat.alpha: [0.2, 1.5]}', (), 'axes: agent.flat.alpha'),
     ('axes: {judge.tactician.phi: [0.5]}', (), 'agent settings only'),
     ('axes: {agent.flat.nope: [1]}', (), "unknown key 'nope'"),
