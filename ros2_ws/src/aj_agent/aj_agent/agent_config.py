@@ -146,6 +146,24 @@ def from_dict(data, source: str = '<dict>') -> AgentSettings:
     return AgentSettings(configs['flat'], hierarchy, raw)
 
 
+def full_sections(settings: AgentSettings) -> Dict[str, dict]:
+    """Every key of every section of ``settings``, as a settings file would spell them (lists
+    for tuples): ``from_dict`` of the result gives the same configs, whatever the defaults of
+    the code that reads it."""
+    configs = {'flat': settings.flat, 'tactician': settings.hierarchy.tactician,
+               'strategist': settings.hierarchy.strategist, 'root': settings.hierarchy.root}
+    out = {}
+    for name, config in configs.items():
+        copied = set(_COPIED.get(name, ()))
+        values = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)
+                  if f.name != 'sarsa' and f.name not in copied}
+        if hasattr(config, 'sarsa'):
+            values.update(dataclasses.asdict(config.sarsa))
+        out[name] = {key: list(value) if isinstance(value, tuple) else value
+                     for key, value in values.items()}
+    return out
+
+
 def evaluation_overrides(greedy: bool, freeze: bool) -> dict:
     """The SARSA fields that fly learnt tables: greedy -> epsilon 0 (no exploration; the
     selection still makes its one draw, so the generator streams stay the same), freeze ->
@@ -183,4 +201,4 @@ def load(path: Union[str, Path, None]) -> AgentSettings:
 
 
 __all__ = ['AgentConfigError', 'AgentSettings', 'SECTIONS', 'evaluation_overrides',
-           'for_evaluation', 'from_dict', 'load']
+           'for_evaluation', 'from_dict', 'full_sections', 'load']

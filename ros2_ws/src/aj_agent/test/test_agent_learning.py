@@ -1,8 +1,8 @@
 """Learning with the default settings, in-process (the batch runner of aj_bringup).
 
 The defaults were chosen on the learning family of worlds (aj_sim/config/worlds: one_wall,
-goal_room, corridor, switchback, hall) on tuning seeds 1-5, by each learner's own return
-(docs/design-notes.md, "Learning"). These tests check them on seeds that the choice never saw,
+goal_room, corridor, switchback, hall) and the calibrated world, on tuning seeds 1-5, by each
+learner's own return (docs/learning.md). These tests check them on seeds that the choice never saw,
 101-103, 150 episodes at a step cap of 3,000:
 
 * the hierarchy needs fewer than a third of its first 15 episodes' actions in its last 15, and
@@ -80,8 +80,8 @@ def test_clearly_fewer_actions_at_the_end_on_held_out_seeds(family, preset, worl
     assert last < RATIO[preset] * first, (preset, world, first, last)
 
 
-@pytest.mark.xfail(strict=True, reason='measured on seeds 101-103, step cap 3000: flat 1,505 -> '
-                   '2,904 actions (first vs last 15 episodes), hierarchy 1,728 -> 1,937 '
+@pytest.mark.xfail(strict=True, reason='measured on seeds 101-103, step cap 3000: flat 1,181 -> '
+                   '1,143 actions (first vs last 15 episodes), hierarchy 1,728 -> 1,937 '
                    '(docs/learning.md)')
 def test_both_need_clearly_fewer_steps_at_the_end_in_the_building(building):
     for preset in ('flat', 'hrl'):
@@ -112,8 +112,8 @@ def test_hierarchy_with_the_landmark_needs_clearly_fewer_steps_in_the_building(t
     assert np.mean(last) < 0.6 * np.mean(first), (first, last)
 
 
-@pytest.mark.xfail(strict=True, reason='measured on seeds 101-103: collisions per trial flat 603 '
-                   'vs hierarchy 2,508 (one_wall), 719 vs 4,616 (goal_room)')
+@pytest.mark.xfail(strict=True, reason='measured on seeds 101-103: collisions per trial flat '
+                   '1,793 vs hierarchy 2,508 (one_wall), 3,041 vs 4,616 (goal_room)')
 def test_hierarchy_collides_far_less_than_flat(family):
     for world in ('one_wall', 'goal_room'):
         flat = sum(rows[:, 1].sum() for rows in family[('flat', world)])

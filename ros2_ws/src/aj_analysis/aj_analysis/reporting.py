@@ -204,7 +204,8 @@ def random_agent_figures(exp_dir: str) -> str:
 def setting_notes(meta: dict | None = None, random_figures: str = '') -> str:
     """How our setting differs from the paper's (REPORT.md's section on it), written from the
     values the experiment ran with: its world and that world's physics, the env's and the
-    learners' defaults, the judge's Table 3 row. `meta`: experiment.json (None: defaults);
+    learners' settings (experiment.json's learner_settings; today's defaults for an older
+    experiment), the judge's Table 3 row. `meta`: experiment.json (None: defaults);
     `random_figures`: the world's random-agent figures (random_agent_figures), if measured."""
     from aj_agent.configs import FlatConfig, RootConfig, StrategistConfig, TacticianConfig
     from aj_judge.presets import preset
@@ -214,7 +215,13 @@ def setting_notes(meta: dict | None = None, random_figures: str = '') -> str:
     path = world_path(meta.get('world') or DEFAULT_WORLD)
     world = load_world(path)
     sim = SimConfig(**run_physics(path, meta.get('sim_config')))
-    flat, tact, strat, root = FlatConfig(), TacticianConfig(), StrategistConfig(), RootConfig()
+    if isinstance(meta.get('learner_settings'), dict):  # what the experiment ran with
+        from aj_agent.agent_config import from_dict
+        ran = from_dict(meta['learner_settings'], 'experiment.json: learner_settings')
+        flat, tact, strat, root = (ran.flat, ran.hierarchy.tactician, ran.hierarchy.strategist,
+                                   ran.hierarchy.root)
+    else:  # an experiment from before learner_settings: today's defaults
+        flat, tact, strat, root = FlatConfig(), TacticianConfig(), StrategistConfig(), RootConfig()
     judge = preset(int(meta.get('judge_row') or 1))
 
     def sarsa(c):

@@ -323,6 +323,7 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
         if task is not source[task.spec]:
             copies.setdefault(task.spec, []).append(task)
     run = [task for task in todo if task is source[task.spec]]
+    from aj_agent.agent_config import full_sections
     from aj_bringup.backends import make_backend
     backend = make_backend(cluster, max(1, min(workers or os.cpu_count() or 1, len(run) or 1)))
     workers = backend.workers
@@ -331,7 +332,8 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
         json.dump({'target': target, 'episodes': episodes, 'trials': trials, 'seed': seed,
                    'judge_row': judge_row, 'battery': battery, 'world': world,
                    'max_steps': max_steps, 'agent_config': base.meta()['agent_config'],
-                   'sim_config': base.meta()['sim_config']},
+                   'sim_config': base.meta()['sim_config'],
+                   'learner_settings': full_sections(base.agent_settings)},
                   f, indent=2, sort_keys=True)
         f.write('\n')
     if not quiet:
