@@ -42,7 +42,9 @@ def test_params_file_carries_the_settings_to_each_node():
 
 
 def test_in_process_runs_follow_the_settings():
-    kw = dict(episodes=3, seed=5, max_steps=300)
+    # long enough episodes: a pessimistic start and an optimistic one both try untried actions
+    # first, so their first few hundred actions can be the same
+    kw = dict(episodes=3, seed=5, max_steps=1000)
     for preset in ('flat', 'hrl'):
         default = run_batch(RunSpec(preset=preset, **kw)).finished()
         literal = run_batch(RunSpec(preset=preset, agent_config=LITERAL, **kw)).finished()

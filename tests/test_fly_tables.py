@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from aj_agent.configs import FlatConfig
+
 from graphkit import ROOT, aj, child_env
 
 WORLD = str(ROOT / 'ros2_ws' / 'src' / 'aj_sim' / 'config' / 'worlds' / 'hall.yaml')
@@ -159,7 +161,8 @@ def test_a_node_alone_loads_its_table_or_refuses_it(trained, ros_domain):
     try:
         out = wait_for_line(proc, 'loaded tables')
         assert f'flat: loaded tables {flat / "q_flat.npz"}, greedy True, freeze True' in out
-        assert 'alpha 0.0 gamma 0.99 epsilon 0.0' in out  # greedy and freeze as overrides
+        gamma = FlatConfig().sarsa.gamma  # the default: the node was given no other
+        assert f'alpha 0.0 gamma {gamma:g} epsilon 0.0' in out  # greedy and freeze: overrides
     finally:
         proc.terminate()
         proc.wait(30)

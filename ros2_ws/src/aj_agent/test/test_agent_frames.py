@@ -85,7 +85,8 @@ def test_agent_settings_file(tmp_path):
                     'tactician: {frame: strategy, stationary_along: true, step_cap: 40,\n'
                     '            alpha: 0.4, range_thresholds: [0.8, 2.0]}\n')
     s = agent_config.load(path)
-    assert s.flat == FlatConfig(sarsa=SarsaConfig(alpha=0.2, gamma=FlatConfig().sarsa.gamma,
+    default = FlatConfig().sarsa  # unset keys keep their defaults
+    assert s.flat == FlatConfig(sarsa=SarsaConfig(alpha=default.alpha, gamma=default.gamma,
                                                   q_init=-20.0))
     t = s.hierarchy.tactician
     assert (t.frame, t.stationary_along, t.step_cap, t.sarsa.alpha, t.range_thresholds) == \

@@ -44,18 +44,18 @@ def rows(folder):
 
 
 def test_the_search_prefers_the_setting_known_to_be_better(tmp_path):
-    """gamma 0.3 (a horizon of about one action) against the default 0.99 on the hall: flat
-    SARSA must look further ahead than the next step to find the goal."""
+    """gamma 0.3 (a horizon of about one action) against 0.99 (and the default's) on the hall:
+    flat SARSA must look further ahead than the next step to find the goal."""
     path = space(tmp_path, 'axes:\n  agent.flat.gamma: [0.3, 0.99]\n')
     out = tmp_path / 'tune'
-    result = aj('tune', 'flat', '--space', path, '--sampler', 'grid', '--budget', '2',
+    result = aj('tune', 'flat', '--space', path, '--sampler', 'grid', '--budget', '3',
                 *SMALL, '--out', str(out), '--workers', '2')
     assert result.returncode == 0, result.stderr
     table = rows(out)
-    assert [r['agent.flat.gamma'] for r in table] == ['0.99', '0.3'], table
-    assert float(table[0]['score']) > float(table[1]['score'])
-    assert table[0]['point'] == 'p0001'  # the base (the defaults) is always tried first
-    assert load(out / WINNER_YAML).flat.sarsa.gamma == 0.99
+    assert table[-1]['agent.flat.gamma'] == '0.3', table
+    assert all(float(r['score']) > float(table[-1]['score']) for r in table[:-1])
+    assert 'p0001' in [r['point'] for r in table]  # the base (the defaults) is always tried
+    assert load(out / WINNER_YAML).flat.sarsa.gamma >= 0.99
     again = aj('report', str(out), '--out', str(tmp_path / 'redrawn'))
     assert again.returncode == 0, again.stderr
     assert (tmp_path / 'redrawn' / TUNE_CSV).read_text() == (out / TUNE_CSV).read_text()
