@@ -3,8 +3,8 @@ judge's open choices for the paper's Table 3 interjection rates, on tuning seeds
 
 A space file (default: the shipped `config/tune/<learner>.yaml`) has `axes` as a sweep spec
 does, restricted to `agent.<section>.<key>` of the learner's own sections (lists are choices,
-`{uniform|log_uniform: [low, high]}` ranges of a float field); keys the paper fixes (Table 1's
-epsilon) are refused. The first setting tried is always the base (the defaults, or
+`{uniform|log_uniform: [low, high]}` ranges of a float field); what the paper fixes is refused
+(Table 1's epsilon; range bins other than Section IV's three levels). The first setting tried is always the base (the defaults, or
 `agent_config`): the search is around it. The sampler then draws the rest of `budget`:
 `grid` (every combination, which the budget must hold), `random` or `lhs` (seeded), or `tpe`
 (Optuna's TPE sampler, seeded, told the scores in rounds of `batch` settings, so the settings
