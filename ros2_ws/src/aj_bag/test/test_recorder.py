@@ -368,7 +368,7 @@ def test_qos_rules_follow_the_publishers():
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rosbags.interfaces import QosDurability, QosReliability
 
-    from aj_ros import bag_qos as qos
+    from aj_bag.ros import qos
     rel = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
     be = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
     tl = QoSProfile(depth=3, reliability=ReliabilityPolicy.RELIABLE,

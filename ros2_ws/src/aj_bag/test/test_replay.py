@@ -31,7 +31,7 @@ def make_bag(path, ticks=TICKS, lag=False):
     from rclpy.serialization import serialize_message
 
     from aj_bag.bag import BagWriter
-    from aj_ros.bag_qos import to_bag_qos
+    from aj_bag.ros.qos import to_bag_qos
     reliable = to_bag_qos(QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     qos = {'/aj/world': to_bag_qos(QoSProfile(depth=1, durability=DurabilityPolicy.
                                               TRANSIENT_LOCAL)),

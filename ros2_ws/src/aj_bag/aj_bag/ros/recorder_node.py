@@ -3,7 +3,7 @@
 Topics are discovered while the run goes (every `discovery_period` s of wall time): all topics
 under `namespace` (default: the node's namespace, or /aj when it runs in /), plus /clock and
 /tf, plus /rosout when `rosout` is true; `topics` restricts the set (relative names resolve against
-`namespace`). Subscriptions take raw CDR bytes and match the publishers' QoS (aj_ros.bag_qos:
+`namespace`). Subscriptions take raw CDR bytes and match the publishers' QoS (aj_bag.ros.qos:
 reliable / transient local only where every publisher offers it; a publisher that joins later
 with weaker QoS makes the recorder resubscribe).
 
@@ -42,7 +42,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from aj_ros import bag_qos as aj_qos
+from aj_bag.ros import qos as aj_qos
 from aj_bag.bag import MAX_CHUNK_SIZE, BagError, BagWriter, leading_stamp_ns
 from aj_ros import node_main, node_qos
 from aj_ros.node_main import ParameterError, refused

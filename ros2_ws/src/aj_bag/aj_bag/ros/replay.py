@@ -2,7 +2,7 @@
 
 Every message goes out as the raw CDR bytes it was recorded as, on its topic, with the type it
 was recorded with; latched topics (recorded from transient-local publishers) are republished
-transient local, best-effort ones best effort, the rest reliable (aj_ros.bag_qos.publisher_for).
+transient local, best-effort ones best effort, the rest reliable (aj_bag.ros.qos.publisher_for).
 
 Clock: before each message (recorded /clock messages included) whose record time is later than
 the last /clock sent, replay publishes /clock = that record time, so `use_sim_time` consumers
@@ -45,7 +45,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
-from aj_ros import bag_qos as aj_qos
+from aj_bag.ros import qos as aj_qos
 from aj_bag.bag import BagError, bag_info, read_bag, verify_bag
 from aj_ros import node_qos
 

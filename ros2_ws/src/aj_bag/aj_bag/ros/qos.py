@@ -1,5 +1,6 @@
 """The recorder's and replay's QoS rules (aj_bag's nodes), beside the graph's profiles in
-aj_ros.node_qos: the ROS side of recording, kept out of the pure bag library.
+aj_ros.node_qos: the ROS side of recording, beside the recorder and replay, out of the pure
+bag library.
 
 The named profiles (`COMMAND`, `EVENT`, `DECISION`, `DECISION_SUB`, `LATCHED`, `SENSOR`, `CLOCK`)
 and the matching rule `matches` are imported from `aj_ros.node_qos`, the one module that chooses
