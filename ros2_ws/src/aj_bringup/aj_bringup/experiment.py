@@ -119,6 +119,15 @@ def check_resumable(task: Task) -> None:
                              f'same flags or give another --out')
 
 
+def check_finished(tasks) -> int:
+    """check_resumable for each finished trial of `tasks` (ValueError at the first one run with
+    other settings); how many are finished."""
+    finished = [task for task in tasks if is_done(task)]
+    for task in finished:
+        check_resumable(task)
+    return len(finished)
+
+
 #: Rough relative CPU cost of a trial per episode and step cap, for the longest-first order:
 #: (fraction of the step cap an episode runs, cost of a step relative to flat's). Random and
 #: flat rarely reach the goal in the default building; the hierarchy does in about half the
@@ -309,9 +318,7 @@ def run_experiment(target: str, episodes: int = 150, trials: int = 10, seed: int
     tasks = plan(target, base, trials, os.path.abspath(out) if cluster else out)
     if save_tables:
         tasks = [dataclasses.replace(task, save_tables=True) for task in tasks]
-    for task in tasks:
-        if is_done(task):
-            check_resumable(task)
+    check_finished(tasks)
     todo = [task for task in tasks if not is_done(task)]
     # Equal specs run once: the first task of each spec (a finished one if there is one) is
     # the source, the others are copies of it.

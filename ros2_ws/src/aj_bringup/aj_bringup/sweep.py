@@ -448,15 +448,12 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
               cluster: str | None = None, quiet: bool = False, report: bool = True) -> int:
     """Run (or resume) a sweep, then write its table, figures and SWEEP.md; the exit status
     (0, 1 if a trial failed, 130 if interrupted)."""
-    from aj_bringup.experiment import Progress, check_resumable, interrupted, is_done
+    from aj_bringup.experiment import Progress, check_finished, interrupted, is_done
     sweep = load_sweep(path)
     out = os.path.abspath(out or default_out(sweep.name))
     check_folder(out, sweep)
     tasks = plan_sweep(sweep, out)
-    for task in tasks:
-        if is_done(task):
-            check_resumable(task)
-    done_before = sum(map(is_done, tasks))
+    done_before = check_finished(tasks)
     backend = open_backend(cluster, workers, len(tasks) - done_before)
     stream = open(os.devnull, 'w') if quiet else sys.stderr
     try:

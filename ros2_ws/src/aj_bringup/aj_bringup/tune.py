@@ -423,7 +423,7 @@ def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget:
     """Run (or resume) a tune (of a learner, or of the judge at `level`); write tune.csv,
     winner.yaml, TUNE.md and the sweep report; the exit status (0, 1 if a trial failed, 130
     if interrupted)."""
-    from aj_bringup.experiment import Progress, check_resumable, interrupted, is_done
+    from aj_bringup.experiment import Progress, check_finished, interrupted, is_done
     search = make_search(learner, space, seeds, budget, sampler, sampler_seed, batch, world,
                          episodes, max_steps, last, agent_config, level)
     out = os.path.abspath(out or os.path.join('runs', f'tune_{learner}'))
@@ -440,11 +440,8 @@ def run_tune(learner: str, space: str | None = None, seeds: str = '1-5', budget:
         points.extend(new_points)
         sweep = _as_sweep(search, points)
         tasks = plan_sweep(sweep, out)
-        for task in tasks:
-            if is_done(task):
-                check_resumable(task)
+        done = check_finished(tasks)
         write_sweep_json(out, sweep)
-        done = sum(map(is_done, tasks))
         progress = Progress(trials, done, backend.workers, stream=stream)
         failures.extend(run_tasks(tasks, backend, progress))
         progress.close()
