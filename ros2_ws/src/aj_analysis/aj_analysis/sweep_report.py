@@ -74,7 +74,7 @@ def sweep_rows(sweep_dir) -> tuple:
     for entry in data['points']:
         for k in range(1, seeds + 1):
             folder = root / 'runs' / entry['point'] / f'trial_{k}'
-            row = {'point': entry['point'], **{a: entry['values'][a] for a in axes},
+            row = {'point': entry['point'], **{a: entry['values'].get(a) for a in axes},
                    'trial': k, 'seed': base_seed + k - 1}
             if (folder / 'run.json').is_file():
                 row.update(status='done', error='', **trial_measures(folder))
@@ -88,6 +88,8 @@ def sweep_rows(sweep_dir) -> tuple:
 
 
 def _cell(value) -> str:
+    if value is None:  # a listed point that keeps the base's value
+        return ''
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float):
@@ -112,11 +114,11 @@ def write_parquet(rows: list, path: Path) -> None:
     columns = {}
     for name in rows[0]:
         values = [row[name] for row in rows]
-        kinds = {type(v) for v in values}
+        kinds = {type(v) for v in values} - {type(None)}  # None: null (the base's value)
         if kinds <= {int, float} and kinds != {int}:
-            values = [float(v) for v in values]
+            values = [None if v is None else float(v) for v in values]
         elif len(kinds) > 1:
-            values = [json.dumps(v) if not isinstance(v, str) else v for v in values]
+            values = [v if v is None or isinstance(v, str) else json.dumps(v) for v in values]
         columns[name] = pa.array(values)
     pq.write_table(pa.table(columns), path)
 
@@ -147,6 +149,8 @@ def pareto_front(points: list) -> list:
 
 
 def _label(value) -> str:
+    if value is None:
+        return '·'
     if isinstance(value, float):
         return f'{value:.4g}'
     return os.path.splitext(os.path.basename(str(value)))[0] if isinstance(value, str) else \
@@ -254,7 +258,11 @@ def _markdown(data: dict, axes: list, rows: list, figures: list, front: list) ->
              f'{spec["seed"]}; {len(data["points"])} points, {len(rows)} trials: '
              f'{counts["done"]} done, {counts["failed"]} failed, {counts["missing"]} missing.',
              '', '## Axes', '']
-    lines += [f'- `{key}`: {value}' for key, value in spec['axes'].items()]
+    if spec.get('points'):
+        lines += ['Listed points (· in the table below: the base\'s value):', '']
+        lines += [f'- {entry["point"]}: {entry["values"]}' for entry in data['points']]
+    else:
+        lines += [f'- `{key}`: {value}' for key, value in spec['axes'].items()]
     if spec.get('sampling'):
         lines.append(f'- sampling: {spec["sampling"]}')
     shown = ('return', 'fast_collisions', 'collisions', 'interjections', 'actions',
@@ -296,7 +304,8 @@ def write_sweep_report(sweep_dir, out=None) -> list:
     figures = []
     if any(r['status'] == 'done' for r in rows):
         pairs = [tuple(h) for h in data.get('heatmaps') or []]
-        if not pairs and 'tune' not in data['spec']:  # a tune's many axes: its table instead
+        if not pairs and 'tune' not in data['spec'] and 'points' not in data['spec']:
+            # a tune's many axes, or listed points: their table instead
             pairs = [(x, y, m) for i, x in enumerate(axes) for y in axes[i + 1:]
                      for m in HEATMAP_MEASURES]
         figures = [heatmap(rows, x, y, m, out) for x, y, m in pairs]

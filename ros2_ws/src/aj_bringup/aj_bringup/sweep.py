@@ -4,7 +4,10 @@ A spec file names a base run (preset, world, episodes, step cap, battery, Table 
 sim settings files), `seeds` trials per point and `axes`: setting key -> a list of values (a
 grid axis) or `{uniform: [low, high]}` / `{log_uniform: [low, high]}` (a continuous axis,
 sampled `sampling.samples` times by `sampling.method` random or lhs, seeded by `sampling.seed`).
-The points are the grid's product times the samples, in the spec's order. Axis keys:
+The points are the grid's product times the samples, in the spec's order; or, in place of
+`axes`, `points`: a list of mappings axis key -> value, one point each (an ablation's rows),
+with an optional `name` (a label; two points may share one); a key a point leaves out keeps
+the base's value. Axis keys:
 `judge.<level>.<field>` and `judge.<field>` (every judged level; the keys of a judge settings
 file: JudgeConfig fields and the level's options),
 `agent.<section>.<key>` (agent settings), `world`, `battery`, `judge_row`, `preset`. A bad spec
@@ -30,7 +33,9 @@ import numpy as np
 from aj_bringup.presets import JUDGE_KEYS, LEVELS, PRESETS, RunSpec, read_yaml
 
 SPEC_KEYS = ('name', 'preset', 'world', 'episodes', 'seed', 'seeds', 'max_steps', 'battery',
-             'judge_row', 'agent_config', 'sim_config', 'axes', 'sampling', 'heatmaps')
+             'judge_row', 'agent_config', 'sim_config', 'axes', 'points', 'sampling', 'heatmaps')
+#: The key of a listed point that names it (a column of the table, not a setting).
+POINT_NAME = 'name'
 SAMPLING_KEYS = ('method', 'samples', 'seed')
 METHODS = ('random', 'lhs')
 CONTINUOUS = ('uniform', 'log_uniform')
@@ -180,9 +185,9 @@ def apply_point(base: RunSpec, point: dict, folder: str = '.', path: str = '') -
     return dataclasses.replace(spec, judge_params=judge_params, agent_params=agent_params)
 
 
-def _check_axis_key(path, key):
+def _check_axis_key(path, key, where=None):
     parts = key.split('.')
-    where = f'axes: {key}'
+    where = where or f'axes: {key}'
     if key in PLAIN_AXES:
         return
     if parts[0] == 'judge' and len(parts) in (2, 3):
@@ -258,6 +263,64 @@ def load_sweep(path: str) -> Sweep:
         base.validate()
     except ValueError as exc:
         raise ValueError(f'{path}: {str(exc).removeprefix(f"{path}: ")}') from None
+    if data.get('points') is not None:
+        if data.get('axes') is not None or data.get('sampling') is not None:
+            _fail(path, 'points', 'give either axes (and sampling) or points, not both')
+        axes, points = _listed_points(path, data['points'], base, folder)
+    else:
+        axes, points = _axes_points(path, data, base, folder)
+    heatmaps = _parse_heatmaps(path, data.get('heatmaps'), [a.key for a in axes])
+    sampling = data.get('sampling')
+    record = {
+        'name': name, 'preset': preset, 'episodes': episodes, 'seed': seed, 'seeds': seeds,
+        'max_steps': max_steps, 'battery': battery, 'judge_row': judge_row, 'world': world,
+        'agent_config': base.meta()['agent_config'], 'sim_config': base.meta()['sim_config'],
+        'axes': {a.key: (list(a.values) if a.kind == 'grid' else {a.kind: [a.low, a.high]})
+                 for a in axes},
+        'sampling': sampling if any(a.kind != 'grid' for a in axes) else None,
+    }
+    if data.get('points') is not None:
+        record['points'] = list(points)
+    return Sweep(path, name, base, seeds, tuple(axes), tuple(points), record, heatmaps)
+
+
+def _listed_points(path, listed, base, folder) -> tuple:
+    """(axes, points) of a spec's `points:` list; an axis per key, in order of appearance,
+    holding the values the points give it."""
+    if not isinstance(listed, list) or not listed:
+        _fail(path, 'points', f'must be a non-empty list of mappings axis key -> value, got '
+                              f'{listed!r}')
+    keys, seen, points = {}, set(), []
+    for i, point in enumerate(listed, 1):
+        where = f'points: {i}'
+        if not isinstance(point, dict) or not point:
+            _fail(path, where, f'must be a non-empty mapping axis key -> value, got {point!r}')
+        for key, value in point.items():
+            if not isinstance(key, str):
+                _fail(path, where, f'keys must be strings, got {key!r}')
+            if key == POINT_NAME:
+                if not isinstance(value, str) or not value:
+                    _fail(path, f'{where}: {key}', f'must be a non-empty string, got {value!r}')
+            else:
+                _check_axis_key(path, key, f'{where}: {key}')
+            keys.setdefault(key, [])
+            if value not in keys[key]:
+                keys[key].append(value)
+        settings = json.dumps({k: v for k, v in point.items() if k != POINT_NAME},
+                              sort_keys=True)
+        if settings in seen:
+            _fail(path, where, f'the same settings as an earlier point: {settings}')
+        seen.add(settings)
+        for key, value in point.items():  # each key on its own first, so the error names it
+            if key != POINT_NAME:
+                _check_point(path, base, {key: value}, folder, f'{where}: {key}')
+        _check_point(path, base, point, folder, where)
+        points.append(dict(point))
+    return tuple(Axis(key, tuple(values)) for key, values in keys.items()), tuple(points)
+
+
+def _axes_points(path, data, base, folder) -> tuple:
+    """(axes, points) of a spec's `axes:` (and `sampling:`): the grid times the samples."""
     axes_data = data.get('axes')
     if not isinstance(axes_data, dict) or not axes_data:
         _fail(path, 'axes', f'must be a non-empty mapping of setting key -> values, got '
@@ -301,16 +364,7 @@ def load_sweep(path: str) -> Sweep:
             points.append({a.key: point[a.key] for a in axes})
     for i, point in enumerate(points):
         _check_point(path, base, point, folder, f'axes: point {point_id(i)} {point}')
-    heatmaps = _parse_heatmaps(path, data.get('heatmaps'), [a.key for a in axes])
-    record = {
-        'name': name, 'preset': preset, 'episodes': episodes, 'seed': seed, 'seeds': seeds,
-        'max_steps': max_steps, 'battery': battery, 'judge_row': judge_row, 'world': world,
-        'agent_config': base.meta()['agent_config'], 'sim_config': base.meta()['sim_config'],
-        'axes': {a.key: (list(a.values) if a.kind == 'grid' else {a.kind: [a.low, a.high]})
-                 for a in axes},
-        'sampling': sampling if continuous else None,
-    }
-    return Sweep(path, name, base, seeds, tuple(axes), tuple(points), record, heatmaps)
+    return axes, points
 
 
 def _parse_heatmaps(path, value, keys):

@@ -13,7 +13,7 @@ import pytest
 from aj_bringup import experiment, sweep
 from aj_bringup.batch import run_batch
 from aj_bringup.presets import RunSpec
-from aj_analysis.sweep_report import TABLE_CSV, pareto_front
+from aj_analysis.sweep_report import TABLE_CSV, TABLE_PARQUET, pareto_front
 
 SMALL = ('preset: shrl\nworld: hall\nepisodes: 2\nmax_steps: 150\nseed: 3\nseeds: 2\n')
 
@@ -44,6 +44,14 @@ def aj(*args):
     ('axes: {judge.phi: {uniform: [0.2, 0.1]}}\nsampling: {samples: 3}', 'empty range'),
     ('axes: {judge.phi: {uniform: [0.1, 0.2]}}\nsampling: {samples: 3, method: sobol}',
      'sampling: method'),
+    ('points: []', 'points: must be a non-empty list'),
+    ('points: [{judge.phi: 0.5}, {}]', 'points: 2: must be a non-empty mapping'),
+    ('points: [{agent.flat.nope: 1}]', "points: 1: agent.flat.nope: agent settings: flat: unknown key"),
+    ('points: [{name: a, judge.phi: 0.5}, {name: b, judge.phi: 0.5}]',
+     'points: 2: the same settings as an earlier point'),
+    ('points: [{name: a}, {name: 7, judge.phi: 0.5}]', 'points: 2: name: must be a non-empty'),
+    ('points: [{judge.phi: 1.5}]', 'points: 1: judge.phi: judge.tactician.phi: forgiveness'),
+    ('points: [{judge.phi: 0.5}]\naxes: {judge.rho: [2.0]}', 'points: give either axes'),
 ])
 def test_bad_spec_is_one_error_line_and_starts_nothing(tmp_path, body, key):
     path = write(tmp_path, SMALL + body + '\n')
@@ -64,6 +72,35 @@ def test_grid_product_in_spec_order(tmp_path):
     tasks = sweep.plan_sweep(s, str(tmp_path / 'o'))
     assert len(tasks) == 12 and [t.spec.seed for t in tasks[:2]] == [3, 4]
     assert tasks[2].spec.judge_config_of('tactician').phi == 0.5
+
+
+def test_listed_points_each_reach_their_run_and_keep_the_base_elsewhere(tmp_path):
+    """`points:` (an ablation's rows): each point its own settings, in the spec's order; a
+    key a point leaves out is the base's value, blank in the table."""
+    s = sweep.load_sweep(write(tmp_path, SMALL + 'points:\n'
+                               '  - {name: base}\n'
+                               '  - {name: world_frame, agent.tactician.frame: world}\n'
+                               '  - {name: flat_gamma, preset: flat, agent.flat.gamma: 0.9}\n'))
+    assert [a.key for a in s.axes] == ['name', 'agent.tactician.frame', 'preset',
+                                       'agent.flat.gamma']
+    tasks = sweep.plan_sweep(s, str(tmp_path / 'o'))
+    assert len(tasks) == 6 and [t.setting for t in tasks[::2]] == ['p0001', 'p0002', 'p0003']
+    base, frame, flat = (t.spec for t in tasks[::2])
+    assert base.preset == frame.preset == 'shrl' and flat.preset == 'flat'
+    assert base.agent_settings.hierarchy.tactician.frame == 'strategy'
+    assert frame.agent_settings.hierarchy.tactician.frame == 'world'
+    assert flat.agent_settings.flat.sarsa.gamma == 0.9
+    assert frame.agent_settings.flat == base.agent_settings.flat
+    out = tmp_path / 'out'
+    assert sweep.run_sweep(s.path, out=str(out), workers=1, quiet=True) == 0
+    rows = read_table(out)
+    assert [(r['name'], r['preset'], r['agent.tactician.frame']) for r in rows[::2]] == [
+        ('base', '', ''), ('world_frame', '', 'world'), ('flat_gamma', 'flat', '')]
+    assert float(rows[4]['interjections']) == 0 and float(rows[0]['interjections']) > 0
+    import pyarrow.parquet as pq
+    table = pq.read_table(out / TABLE_PARQUET).to_pydict()
+    assert table['preset'] == [None, None, None, None, 'flat', 'flat']
+    assert '- p0002: ' in (out / 'SWEEP.md').read_text()
 
 
 def test_latin_hypercube_is_stratified_and_seeded():
