@@ -249,7 +249,7 @@ def pareto_figure(axes: list, rows: list, out: Path) -> tuple:
     return path, [fast[i][0] for i in front]
 
 
-def _markdown(data: dict, axes: list, rows: list, figures: list, front: list) -> str:
+def _markdown(root: Path, data: dict, axes: list, rows: list, figures: list, front: list) -> str:
     spec = data['spec']
     counts = {s: sum(r['status'] == s for r in rows) for s in ('done', 'failed', 'missing')}
     lines = [f'# Sweep {spec["name"]}', '',
@@ -286,6 +286,9 @@ def _markdown(data: dict, axes: list, rows: list, figures: list, front: list) ->
         lines += [f'- {r["point"]} trial {r["trial"]} (seed {r["seed"]}): '
                   f'{r["error"].splitlines()[-1]}' for r in failed]
     lines += ['', f'Table: `{TABLE_CSV}`, `{TABLE_PARQUET}` (one row per trial).', '']
+    from aj_analysis.ablation import ablation_markdown, ablation_rows, is_ablation
+    if is_ablation(data) and counts['done']:
+        lines += [ablation_markdown(ablation_rows(root))]
     return '\n'.join(lines)
 
 
@@ -315,6 +318,6 @@ def write_sweep_report(sweep_dir, out=None) -> list:
         front = []
     written += figures
     report = out / 'SWEEP.md'
-    report.write_text(_markdown(data, axes, rows, figures, front))
+    report.write_text(_markdown(root, data, axes, rows, figures, front))
     written.append(report)
     return written

@@ -199,3 +199,41 @@ def test_table_failures_resume_and_refusal(tmp_path, monkeypatch, capsys):
     assert result.returncode == 2
     assert 'made with another spec: axes.judge.tactician.phi is [0.5, 0.95] there' \
         in result.stderr
+
+
+def test_ablation_findings_per_choice_use_the_baseline_for_presets_left_out(tmp_path):
+    """An ablation (listed points with name and preset): each choice's findings take its own
+    trials and the baseline's for the other presets; the figures are the table's."""
+    from aj_analysis.ablation import ablation_rows
+    path = write(tmp_path, SMALL + 'points:\n'
+                 '  - {name: defaults, preset: flat}\n'
+                 '  - {name: defaults, preset: hrl}\n'
+                 '  - {name: defaults, preset: shrl}\n'
+                 '  - {name: world_frame, preset: hrl, agent.tactician.frame: world}\n'
+                 '  - {name: world_frame, preset: shrl, agent.tactician.frame: world}\n'
+                 '  - {name: flat_gamma, preset: flat, agent.flat.gamma: 0.9}\n')
+    out = tmp_path / 'out'
+    assert sweep.run_sweep(path, out=str(out), workers=2, quiet=True) == 0
+    total = {}
+    for row in read_table(out):
+        key = (row['name'], row['preset'])
+        total[key] = total.get(key, 0) + float(row['collisions'])
+    rows = {row['name']: row for row in ablation_rows(out)}
+    assert list(rows) == ['defaults', 'world_frame', 'flat_gamma']
+    assert rows['world_frame']['presets'] == ['hrl', 'shrl']
+    assert rows['world_frame']['factor'] == pytest.approx(
+        total[('defaults', 'flat')] / total[('world_frame', 'hrl')])
+    assert rows['flat_gamma']['factor'] == pytest.approx(
+        total[('flat_gamma', 'flat')] / total[('defaults', 'hrl')])
+    assert rows['world_frame']['judge_change'] == pytest.approx(
+        total[('world_frame', 'shrl')] / total[('world_frame', 'hrl')] - 1)
+    assert rows['flat_gamma']['judge_change'] == rows['defaults']['judge_change']
+    assert {rows[n]['flat_vs_hrl'] for n in rows} <= {'PASS', 'WEAK', 'FAIL'}
+    report = (out / 'SWEEP.md').read_text()
+    assert '## Findings per choice' in report and '| world_frame | hrl, shrl |' in report
+    # a hierarchy choice run without the judge has no judge finding (not the baseline's shrl)
+    data = json.loads((out / 'sweep.json').read_text())
+    data['points'] = [p for p in data['points'] if p['point'] != 'p0005']
+    (out / 'sweep.json').write_text(json.dumps(data))
+    rows = {row['name']: row for row in ablation_rows(out)}
+    assert 'judge_vs_hrl' not in rows['world_frame'] and 'flat_vs_hrl' in rows['world_frame']
