@@ -174,17 +174,45 @@ def _levels(values: list, bins: int = 6):
     return [f'{c:.3g}' for c in centres], index
 
 
-def heatmap(rows: list, x: str, y: str, measure: str, out: Path) -> Path:
+def paper_rows(root: Path, data: dict) -> dict:
+    """{point: Table 3 row number} for the points whose run is one of the paper's Table 3
+    rows: an shrl run judged at the tactician alone, with that row's whole judge setting
+    (j0, phi, rho, the bounds and the backup rule), read from its first finished trial."""
+    import dataclasses
+    from aj_analysis.paper import TABLE3
+    from aj_judge.presets import preset as judge_row
+    rows = {n: dataclasses.asdict(judge_row(n)) for n in TABLE3}
+    found = {}
+    for entry in data['points']:
+        for k in range(1, data['spec']['seeds'] + 1):
+            meta = _read_json(root / 'runs' / entry['point'] / f'trial_{k}' / 'run.json', None)
+            if meta is None:
+                continue
+            judges = meta.get('judges') or {}
+            if meta.get('preset') == 'shrl' and list(judges) == ['tactician'] \
+                    and not meta.get('judge_config'):
+                judge = judges['tactician']
+                match = [n for n, row in rows.items()
+                         if all(judge.get(key) == value for key, value in row.items())]
+                if match:
+                    found[entry['point']] = match[0]
+            break
+    return found
+
+
+def heatmap(rows: list, x: str, y: str, measure: str, out: Path, marks=None) -> Path:
     """A heatmap of `measure` over axes x and y: mean over the done trials of each cell (all
-    seeds, and all values of the other axes), its 95 % CI half-width printed under it."""
+    seeds, and all values of the other axes), its 95 % CI half-width printed under it; a cell
+    whose points are all one Table 3 row (`marks`: point -> row) is labelled with the row."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     done = [r for r in rows if r['status'] == 'done']
     xs, xi = _levels([r[x] for r in done])
     ys, yi = _levels([r[y] for r in done])
-    cells = {}
+    cells, labels = {}, {}
     for row, i, j in zip(done, xi, yi):
         cells.setdefault((j, i), []).append(row[measure])
+        labels.setdefault((j, i), set()).add((marks or {}).get(row['point']))
     grid = np.full((len(ys), len(xs)), np.nan)
     half = np.full_like(grid, np.nan)
     for (j, i), values in cells.items():
@@ -204,6 +232,10 @@ def heatmap(rows: list, x: str, y: str, measure: str, out: Path) -> Path:
                     text += f'\n± {half[j, i]:.3g}'
                 ax.text(i, j, text, ha='center', va='center', fontsize=7, color='white',
                         bbox={'facecolor': 'black', 'alpha': 0.35, 'lw': 0, 'pad': 1})
+            mark = labels.get((j, i), set())
+            if len(mark) == 1 and None not in mark:
+                ax.text(i - 0.45, j + 0.45, f'paper row {next(iter(mark))}', ha='left',
+                        va='top', fontsize=6, color='red', fontweight='bold')
     ax.set_xticks(range(len(xs)), xs, fontsize=8)
     ax.set_yticks(range(len(ys)), ys, fontsize=8)
     ax.set_xlabel(x)
@@ -286,10 +318,48 @@ def _markdown(root: Path, data: dict, axes: list, rows: list, figures: list, fro
         lines += [f'- {r["point"]} trial {r["trial"]} (seed {r["seed"]}): '
                   f'{r["error"].splitlines()[-1]}' for r in failed]
     lines += ['', f'Table: `{TABLE_CSV}`, `{TABLE_PARQUET}` (one row per trial).', '']
+    marks = paper_rows(root, data)
+    if marks:
+        lines += _paper_rows_markdown(marks, axes, rows)
     from aj_analysis.ablation import ablation_markdown, ablation_rows, is_ablation
     if is_ablation(data) and counts['done']:
         lines += [ablation_markdown(ablation_rows(root))]
     return '\n'.join(lines)
+
+
+def _rank(stats: list, point: str, reverse: bool = False) -> str:
+    """`point`'s place among the points by mean (1: lowest; `reverse`: highest), 'k of N'."""
+    means = sorted((ci.mean for _, _, ci in stats if math.isfinite(ci.mean)), reverse=reverse)
+    mine = next(ci.mean for p, _, ci in stats if p == point)
+    if not math.isfinite(mine):
+        return 'n/a'
+    return f'{means.index(mine) + 1} of {len(means)}'
+
+
+def _paper_rows_markdown(marks: dict, axes: list, rows: list) -> list:
+    """The section on the paper's Table 3 rows among the points: ours beside the paper's, and
+    where each row's point ranks among all points."""
+    from aj_analysis.paper import TABLE3
+    keys = ('collisions', 'fast_collisions', 'return', 'interjections')
+    stats = {m: point_stats(axes, rows, m) for m in keys + ('interjections_per_action',)}
+    lines = ['', "## The paper's Table 3 rows among these points", '',
+             'Ours (mean ± 95 % CI over seeds) beside the paper\'s (three trials, its map); '
+             'rank: the point\'s place among all points (1: fewest fast collisions; 1: most '
+             'interjections).', '',
+             '| paper row | j0, phi, rho | point | collisions | fast | return | interjections '
+             '| per action | paper: collisions, fast, return, interjections | rank by fast '
+             '| rank by interjections |', '|' + '---|' * 11]
+    for point, number in sorted(marks.items(), key=lambda item: item[1]):
+        row = TABLE3[number]
+        ours = {m: next(ci for p, _, ci in stats[m] if p == point) for m in stats}
+        paper = ', '.join(f'{row.values[m]:g}' for m in keys)
+        lines.append(
+            f'| {number} | {row.j0:g}, {row.phi:g}, {row.rho:g} | {point} | '
+            + ' | '.join(ours[m].format(2 if m == 'fast_collisions' else 1) for m in keys)
+            + f' | {ours["interjections_per_action"].format(4)} | {paper} | '
+            f'{_rank(stats["fast_collisions"], point)} | '
+            f'{_rank(stats["interjections"], point, reverse=True)} |')
+    return lines
 
 
 def write_sweep_report(sweep_dir, out=None) -> list:
@@ -311,7 +381,8 @@ def write_sweep_report(sweep_dir, out=None) -> list:
             # a tune's many axes, or listed points: their table instead
             pairs = [(x, y, m) for i, x in enumerate(axes) for y in axes[i + 1:]
                      for m in HEATMAP_MEASURES]
-        figures = [heatmap(rows, x, y, m, out) for x, y, m in pairs]
+        marks = paper_rows(root, data)
+        figures = [heatmap(rows, x, y, m, out, marks) for x, y, m in pairs]
         path, front = pareto_figure(axes, rows, out)
         figures.append(path)
     else:
