@@ -14,8 +14,13 @@ learner's own return (docs/learning.md). These tests check them on seeds that th
   hierarchy with ``landmark.yaml`` (a strict expected failure: it passed with the earlier
   defaults).
 
+In the default world (calibrated, at its own step cap, the first trials of the held-out
+Table 2), issue 4's criteria with the tuned defaults: flat SARSA halves its actions, the
+hierarchy does not (a strict expected failure).
+
 The paper's "HRL collides far less than flat RL" stays a strict expected failure: with their
-tuned starts flat SARSA keeps off the walls better than the hierarchy in these worlds. A strict
+tuned starts flat SARSA keeps off the walls better than the hierarchy in these worlds and in
+the default one. A strict
 marker fails the suite the moment its test passes, so that the marker is removed.
 """
 
@@ -37,21 +42,22 @@ RATIO = {'hrl': 1 / 3, 'flat': 1 / 2}
 
 
 def fly(job):
-    """(job, (steps, collisions) per episode) of one in-process run of (preset, world, seed)."""
-    preset, world, seed = job
+    """(job, (steps, collisions) per episode) of one in-process run of (preset, world, seed,
+    step cap)."""
+    preset, world, seed, cap = job
     spec = RunSpec(preset=preset, episodes=EPISODES, seed=seed,
-                   world=str(WORLDS / f'{world}.yaml'), max_steps=MAX_STEPS)
+                   world=str(WORLDS / f'{world}.yaml'), max_steps=cap)
     rows = run_batch(spec).finished()
     return job, np.array([(row.steps, row.collisions) for row in rows], dtype=float)
 
 
-def fly_all(worlds):
+def fly_all(worlds, cap=MAX_STEPS):
     """{(preset, world): [runs of the held-out seeds]} for flat and hrl, on two workers."""
-    jobs = [(p, w, k) for p in ('flat', 'hrl') for w in worlds for k in HELD_OUT]
+    jobs = [(p, w, k, cap) for p in ('flat', 'hrl') for w in worlds for k in HELD_OUT]
     done = dict(run_unordered(fly, jobs, workers=2))
     out = {}
-    for preset, world, seed in jobs:  # in seed order, whatever order they finished in
-        out.setdefault((preset, world), []).append(done[(preset, world, seed)])
+    for job in jobs:  # in seed order, whatever order they finished in
+        out.setdefault(job[:2], []).append(done[job])
     return out
 
 
@@ -63,6 +69,13 @@ def family():
 @pytest.fixture(scope='module')
 def building():
     return fly_all(('building',))
+
+
+@pytest.fixture(scope='module')
+def calibrated():
+    """The default world at its own step cap (10,000): the first three trials of `aj
+    experiment table2 --seed 101`."""
+    return fly_all(('calibrated',), cap=None)
 
 
 def mean_steps(runs, part):
@@ -119,3 +132,21 @@ def test_hierarchy_collides_far_less_than_flat(family):
         flat = sum(rows[:, 1].sum() for rows in family[('flat', world)])
         hrl = sum(rows[:, 1].sum() for rows in family[('hrl', world)])
         assert hrl < 0.5 * flat, (world, flat, hrl)
+
+
+@pytest.mark.parametrize('preset', ['flat', pytest.param('hrl', marks=pytest.mark.xfail(
+    strict=True, reason='measured on seeds 101-103: 6,374 -> 5,752 actions (first vs last 15 '
+    'episodes); on seeds 101-110 5,832 -> 6,180 (docs/results.md)'))])
+def test_clearly_fewer_actions_at_the_end_in_the_default_world(calibrated, preset):
+    """Issue 4's first criterion in the calibrated world with today's (tuned) defaults."""
+    runs = calibrated[(preset, 'calibrated')]
+    first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
+    assert last < RATIO[preset] * first, (preset, first, last)
+
+
+@pytest.mark.xfail(strict=True, reason='measured on seeds 101-103: collisions per trial flat '
+                   '8,289 vs hierarchy 32,135; on seeds 101-110 7,998 vs 31,278')
+def test_hierarchy_collides_far_less_than_flat_in_the_default_world(calibrated):
+    flat = sum(rows[:, 1].sum() for rows in calibrated[('flat', 'calibrated')])
+    hrl = sum(rows[:, 1].sum() for rows in calibrated[('hrl', 'calibrated')])
+    assert hrl < 0.5 * flat, (flat, hrl)
