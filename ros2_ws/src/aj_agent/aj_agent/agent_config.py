@@ -20,8 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, Union
 
-import yaml
-
 from aj_agent.configs import (FlatConfig, HierarchyConfig, RootConfig, StrategistConfig,
                               TacticianConfig)
 from aj_agent.sarsa import SarsaConfig
@@ -186,18 +184,8 @@ def load(path: Union[str, Path, None]) -> AgentSettings:
     """Settings from a YAML file; None gives the defaults."""
     if path is None:
         return AgentSettings()
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise AgentConfigError(f'{path}: cannot read: {exc.strerror or exc}') from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        at = f' (line {mark.line + 1})' if mark is not None else ''
-        raise AgentConfigError(f'{path}: not valid YAML{at}') from None
-    return from_dict(data, str(path))
+    from aj_vocab.yaml_file import read_yaml
+    return from_dict(read_yaml(path, AgentConfigError), str(path))
 
 
 __all__ = ['AgentConfigError', 'AgentSettings', 'SECTIONS', 'evaluation_overrides',

@@ -107,7 +107,7 @@ def test_agent_settings_file(tmp_path):
     ('judge: {j0: 1}\n', "unknown section 'judge'"),
     ('strategist: {stationary_speed: 1}\n', "strategist: unknown key 'stationary_speed'"),
     ('[1, 2]\n', 'must be a mapping of sections'),
-    ('flat: {alpha: [\n', 'not valid YAML (line'),
+    ('flat: {alpha: [\n', 'invalid YAML (line'),
     ('strategist: {gamma: 0.5}\n', 'root.sarsa.gamma: must equal strategist.sarsa.gamma'),
 ])
 def test_agent_settings_errors_name_file_section_key(tmp_path, text, message):

@@ -306,16 +306,8 @@ class RunSpec:
 def read_yaml(path: str):
     """The data of a YAML settings or spec file; ValueError naming the file (and the line)
     when it cannot be read or parsed."""
-    import yaml
-    try:
-        with open(path) as f:
-            return yaml.safe_load(f)
-    except OSError as exc:
-        raise ValueError(f'{path}: cannot read: {exc.strerror or exc}') from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        at = f' (line {mark.line + 1})' if mark is not None else ''
-        raise ValueError(f'{path}: not valid YAML{at}') from None
+    from aj_vocab.yaml_file import read_yaml as read
+    return read(path)
 
 
 def _read_judge_file(path: str) -> dict:

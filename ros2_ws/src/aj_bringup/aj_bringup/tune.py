@@ -90,11 +90,8 @@ class Search:
 
 def space_dirs() -> list:
     """Folders searched for a learner's shipped space: the source tree, then ament prefixes."""
-    dirs = [Path(__file__).resolve().parent.parent / 'config' / 'tune']
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]:
-        if prefix:
-            dirs.append(Path(prefix) / 'share' / 'aj_bringup' / 'config' / 'tune')
-    return dirs
+    from aj_vocab.config_dirs import config_dirs
+    return config_dirs(Path(__file__).parent, 'aj_bringup', 'tune')
 
 
 def default_space(learner: str) -> str:

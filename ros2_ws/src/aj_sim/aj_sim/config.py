@@ -10,8 +10,6 @@ from dataclasses import dataclass, fields
 import math
 from pathlib import Path
 
-import yaml
-
 INTEGRATORS = ('substep', 'exact')
 
 
@@ -204,14 +202,8 @@ def field_docs() -> dict:
 
 def _read_yaml(path: Path):
     """The parsed YAML of `path`; ValueError in one line naming the file otherwise."""
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ValueError(f'{path}: cannot read: {exc.strerror or exc}') from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f'{path}: invalid YAML: {" ".join(str(exc).split())}') from None
+    from aj_vocab.yaml_file import read_yaml
+    return read_yaml(path)
 
 
 def load_sim_config(path) -> SimConfig:

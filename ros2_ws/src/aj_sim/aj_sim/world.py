@@ -26,10 +26,6 @@ from collections import deque
 from dataclasses import dataclass
 import math
 from pathlib import Path
-import os
-import sys
-
-import yaml
 
 DEFAULT_WORLD = 'calibrated'
 REQUIRED_KEYS = ('name', 'size', 'walls', 'start', 'goal', 'recharge')
@@ -270,14 +266,8 @@ def world_physics(path) -> dict:
 
 
 def _read(path):
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise WorldError(f'{path}: <file>: cannot read: {exc.strerror}') from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise WorldError(f'{path}: <yaml>: invalid YAML: {" ".join(str(exc).split())}') from None
+    from aj_vocab.yaml_file import read_yaml
+    return read_yaml(path, WorldError, ('<file>: ', '<yaml>: '))
 
 
 def _overlaps(a, b) -> bool:
@@ -340,12 +330,8 @@ def load_world(path, body_radius: float = DEFAULT_BODY_RADIUS) -> World:
 
 def world_dirs() -> list:
     """Folders searched for bare world names: the source tree, then every ament prefix."""
-    dirs = [Path(__file__).resolve().parent.parent / 'config' / 'worlds']
-    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]
-    for prefix in prefixes:
-        if prefix:
-            dirs.append(Path(prefix) / 'share' / 'aj_sim' / 'config' / 'worlds')
-    return dirs
+    from aj_vocab.config_dirs import config_dirs
+    return config_dirs(Path(__file__).parent, 'aj_sim', 'worlds')
 
 
 def world_path(name_or_path) -> Path:
