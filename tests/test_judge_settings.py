@@ -82,7 +82,7 @@ def test_the_judge_state_keys_on_the_chosen_part_of_the_proposal_key():
     ('tactician: {unsafe_speed: -1}\n', 'judge.tactician.unsafe_speed: must be a number >= 0 and <= 100'),
     ('ground: {phi: 0.5}\n', "unknown level 'ground'"),
     ('tactician: {state: map}\n', 'judge.tactician.state: must be one of'),
-    ('tactician: [1, 2\n', 'not valid YAML'),
+    ('tactician: [1, 2\n', 'invalid YAML (line 2)'),
 ])
 def test_a_bad_judge_settings_file_is_one_error_line(tmp_path, command, text, needle):
     line = refuses_settings_file(tmp_path, command, '--judge-config', text, needle)
