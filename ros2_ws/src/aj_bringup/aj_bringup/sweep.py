@@ -15,7 +15,8 @@ is one ValueError naming the file and the key, raised before anything starts.
 
 Trial k of a point is `experiment.trial_spec(point, k)`, run by `experiment.run_task` into
 `runs/<point>/trial_<k>/` (written whole or not at all), on a backend of aj_bringup.backends;
-a rerun resumes, and a folder made from another spec is refused naming the difference. A trial
+a rerun resumes (with more `seeds` it adds their trials), and a folder made from another spec
+is refused naming the difference. A trial
 that raises is recorded in failures.json; the others go on; the status is 1 at the end.
 """
 
@@ -412,19 +413,27 @@ def _first_difference(old, new, where=''):
     return None if old == new else (where.rstrip('.') or 'spec', old, new)
 
 
-def check_folder(out: str, sweep: Sweep) -> None:
-    """Refuse (ValueError) an output folder that holds a sweep made with another spec."""
+def check_folder(out: str, sweep: Sweep, more_seeds: bool = False) -> int | None:
+    """Refuse (ValueError) an output folder that holds a sweep made with another spec. With
+    `more_seeds`, a spec that differs only in more `seeds` is taken (trial k of a point is
+    the same run whatever the number of seeds); the folder's earlier number of seeds then, else
+    None."""
     path = os.path.join(out, SWEEP_JSON)
     if not os.path.isfile(path):
         if os.path.isdir(out) and os.listdir(out):
             raise ValueError(f'{out}: not empty and not a sweep folder; give another --out')
-        return
+        return None
     try:
         with open(path) as f:
             recorded = json.load(f)['spec']
     except (OSError, ValueError, KeyError) as exc:
         raise ValueError(f'{path}: cannot read: {exc}') from None
-    found = _first_difference(recorded, json.loads(json.dumps(sweep.record)))
+    new = json.loads(json.dumps(sweep.record))
+    old_seeds = recorded.get('seeds')
+    if more_seeds and isinstance(old_seeds, int) and old_seeds < new['seeds'] and \
+            _first_difference(dict(recorded, seeds=new['seeds']), new) is None:
+        return old_seeds
+    found = _first_difference(recorded, new)
     if found:
         key, old, new = found
         raise ValueError(f'{out}: made with another spec: {key} is {old!r} there, {new!r} in '
@@ -505,7 +514,7 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
     from aj_bringup.experiment import Progress, check_finished, interrupted, is_done
     sweep = load_sweep(path)
     out = os.path.abspath(out or default_out(sweep.name))
-    check_folder(out, sweep)
+    grown = check_folder(out, sweep, more_seeds=True)
     tasks = plan_sweep(sweep, out)
     done_before = check_finished(tasks)
     backend = open_backend(cluster, workers, len(tasks) - done_before)
@@ -514,7 +523,8 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
         write_sweep_json(out, sweep)
         print(f'sweep {sweep.name}: {len(sweep.points)} points x {sweep.seeds} seeds = '
               f'{len(tasks)} trials ({done_before} already done), {backend.name}, '
-              f'output {out}', file=stream)
+              f'output {out}' + (f'; seeds {grown} -> {sweep.seeds}' if grown else ''),
+              file=stream)
         progress = Progress(len(tasks), done_before, backend.workers, stream=stream)
         failures = run_tasks(tasks, backend, progress)
     except KeyboardInterrupt:

@@ -253,3 +253,29 @@ def test_the_papers_table3_rows_are_found_among_the_points(tmp_path):
     report = (out / 'SWEEP.md').read_text()
     assert "## The paper's Table 3 rows among these points" in report
     assert '| 5 | 0.95, 0.95, 2 | p0003 |' in report
+
+
+def test_more_seeds_extend_a_sweep_and_fewer_are_refused(tmp_path, capsys):
+    """The same spec with more seeds adds their trials to the folder, the earlier ones kept
+    as they were; fewer seeds, or more with another change, is another spec."""
+    body = 'axes:\n  judge.tactician.phi: [0.5, 0.95]\n'
+    path = write(tmp_path, SMALL.replace('seeds: 2', 'seeds: 1') + body)
+    out = tmp_path / 'out'
+    assert sweep.run_sweep(path, out=str(out), workers=1) == 0
+    first = [r['return'] for r in read_table(out)]
+    stamp = (out / 'runs' / 'p0001' / 'trial_1' / 'run.json').stat().st_mtime_ns
+    capsys.readouterr()
+    path = write(tmp_path, SMALL + body)  # seeds: 2
+    assert sweep.run_sweep(path, out=str(out), workers=1) == 0
+    assert '(2 already done)' in capsys.readouterr().err
+    rows = read_table(out)
+    assert [(r['point'], r['trial'], r['seed']) for r in rows] == [
+        ('p0001', '1', '3'), ('p0001', '2', '4'), ('p0002', '1', '3'), ('p0002', '2', '4')]
+    assert [rows[0]['return'], rows[2]['return']] == first
+    assert (out / 'runs' / 'p0001' / 'trial_1' / 'run.json').stat().st_mtime_ns == stamp
+    fewer = write(tmp_path, SMALL.replace('seeds: 2', 'seeds: 1') + body)
+    result = aj('sweep', fewer, '--out', str(out))
+    assert result.returncode == 2 and 'seeds is 2 there, 1 in' in result.stderr
+    other = write(tmp_path, SMALL.replace('seeds: 2', 'seeds: 3') + body.replace('0.5', '0.4'))
+    result = aj('sweep', other, '--out', str(out))
+    assert result.returncode == 2 and 'made with another spec' in result.stderr
