@@ -177,10 +177,14 @@ def _levels(values: list, bins: int = 6):
 def paper_rows(root: Path, data: dict) -> dict:
     """{point: Table 3 row number} for the points whose run is one of the paper's Table 3
     rows: an shrl run judged at the tactician alone, with that row's whole judge setting
-    (j0, phi, rho, the bounds and the backup rule), read from its first finished trial."""
+    (j0, phi, rho, the bounds and the backup rule) and no other judge option (state, backup,
+    what counts as unsafe), read from its first finished trial."""
     import dataclasses
     from aj_analysis.paper import TABLE3
+    from aj_judge.level import LEVEL_DEFAULTS
     from aj_judge.presets import preset as judge_row
+    # the tactician's options at their defaults (a run.json names them when an axis set them)
+    default = dict(LEVEL_DEFAULTS['tactician'], state='full', unsafe_speed=0.0)
     rows = {n: dataclasses.asdict(judge_row(n)) for n in TABLE3}
     found = {}
     for entry in data['points']:
@@ -192,8 +196,8 @@ def paper_rows(root: Path, data: dict) -> dict:
             if meta.get('preset') == 'shrl' and list(judges) == ['tactician'] \
                     and not meta.get('judge_config'):
                 judge = judges['tactician']
-                match = [n for n, row in rows.items()
-                         if all(judge.get(key) == value for key, value in row.items())]
+                options = {k: v for k, v in judge.items() if k not in default or v != default[k]}
+                match = [n for n, row in rows.items() if options == row]
                 if match:
                     found[entry['point']] = match[0]
             break

@@ -241,18 +241,23 @@ def test_ablation_findings_per_choice_use_the_baseline_for_presets_left_out(tmp_
 
 def test_the_papers_table3_rows_are_found_among_the_points(tmp_path):
     """A point is a Table 3 row when its whole tactician judge is that row's: phi x rho over
-    row 1 holds rows 1, 5 and 2; a changed lower bound is no row."""
+    row 1 holds rows 1, 5 and 2; a changed lower bound, or another judge state, is no row."""
     from aj_analysis.sweep_report import paper_rows
     path = write(tmp_path, SMALL.replace('seeds: 2', 'seeds: 1') + 'axes:\n'
                  '  judge.tactician.phi: [0.95, 0.45]\n  judge.tactician.rho: [1.5, 2.0]\n'
-                 '  judge.tactician.lower_bound: [0.001, 0.01]\n')
+                 '  judge.tactician.lower_bound: [0.001, 0.01]\n'
+                 '  judge.tactician.state: [full, ranges]\n')
     out = tmp_path / 'out'
     assert sweep.run_sweep(path, out=str(out), workers=2, quiet=True) == 0
     data = json.loads((out / 'sweep.json').read_text())
-    assert paper_rows(out, data) == {'p0001': 1, 'p0003': 5, 'p0005': 2}
+    states = {p['point']: p['values']['judge.tactician.state'] for p in data['points']}
+    marks = paper_rows(out, data)
+    assert all(states[p] == 'full' for p in marks), (marks, states)
+    assert sorted(marks.values()) == [1, 2, 5]
     report = (out / 'SWEEP.md').read_text()
     assert "## The paper's Table 3 rows among these points" in report
-    assert '| 5 | 0.95, 0.95, 2 | p0003 |' in report
+    five = next(p for p, n in marks.items() if n == 5)
+    assert f'| 5 | 0.95, 0.95, 2 | {five} |' in report
 
 
 def test_more_seeds_extend_a_sweep_and_fewer_are_refused(tmp_path, capsys):
