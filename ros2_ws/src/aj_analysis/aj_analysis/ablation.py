@@ -53,18 +53,16 @@ def ablation_rows(sweep_dir) -> list:
         if ('hrl' in own) != ('shrl' in own):  # the judge is judged on one hierarchy only
             chosen['shrl'] = None
         results = {p: setting_result(p, trials) for p, trials in chosen.items() if trials}
-        row = {'name': name, 'presets': [p for p in PRESETS if p in own],
-               'trials': {p: len(chosen[p] or ()) for p in PRESETS}}
+        row = {'name': name, 'presets': [p for p in PRESETS if p in own]}
         for finding in findings(results):
             key = NAMES.get(finding.name)
             if key:
                 row[key] = finding.verdict
                 row[key + '_detail'] = finding.detail
-        if 'flat' in results and 'hrl' in results:
-            hrl = results['hrl'].stats['collisions'].mean
+        hrl = results['hrl'].stats['collisions'].mean if 'hrl' in results else None
+        if 'flat' in results and hrl is not None:
             row['factor'] = results['flat'].stats['collisions'].mean / hrl if hrl else None
-        if 'shrl' in results and 'hrl' in results:
-            hrl = results['hrl'].stats['collisions'].mean
+        if 'shrl' in results and hrl is not None:
             row['judge_change'] = results['shrl'].stats['collisions'].mean / hrl - 1 \
                 if hrl else None
             actions = sum(float(r.episodes['steps'].sum()) for r in chosen['shrl'])

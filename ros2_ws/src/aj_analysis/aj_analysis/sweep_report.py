@@ -285,7 +285,8 @@ def pareto_figure(axes: list, rows: list, out: Path) -> tuple:
     return path, [fast[i][0] for i in front]
 
 
-def _markdown(root: Path, data: dict, axes: list, rows: list, figures: list, front: list) -> str:
+def _markdown(root: Path, data: dict, axes: list, rows: list, figures: list, front: list,
+              marks: dict) -> str:
     spec = data['spec']
     counts = {s: sum(r['status'] == s for r in rows) for s in ('done', 'failed', 'missing')}
     lines = [f'# Sweep {spec["name"]}', '',
@@ -322,7 +323,6 @@ def _markdown(root: Path, data: dict, axes: list, rows: list, figures: list, fro
         lines += [f'- {r["point"]} trial {r["trial"]} (seed {r["seed"]}): '
                   f'{r["error"].splitlines()[-1]}' for r in failed]
     lines += ['', f'Table: `{TABLE_CSV}`, `{TABLE_PARQUET}` (one row per trial).', '']
-    marks = paper_rows(root, data)
     if marks:
         lines += _paper_rows_markdown(marks, axes, rows)
     from aj_analysis.ablation import ablation_markdown, ablation_rows, is_ablation
@@ -378,14 +378,13 @@ def write_sweep_report(sweep_dir, out=None) -> list:
     written = [out / TABLE_CSV, out / TABLE_PARQUET]
     written[0].write_text(table_csv(rows))
     write_parquet(rows, written[1])
-    figures = []
+    figures, marks = [], paper_rows(root, data)
     if any(r['status'] == 'done' for r in rows):
         pairs = [tuple(h) for h in data.get('heatmaps') or []]
         if not pairs and 'tune' not in data['spec'] and 'points' not in data['spec']:
             # a tune's many axes, or listed points: their table instead
             pairs = [(x, y, m) for i, x in enumerate(axes) for y in axes[i + 1:]
                      for m in HEATMAP_MEASURES]
-        marks = paper_rows(root, data)
         figures = [heatmap(rows, x, y, m, out, marks) for x, y, m in pairs]
         path, front = pareto_figure(axes, rows, out)
         figures.append(path)
@@ -393,6 +392,6 @@ def write_sweep_report(sweep_dir, out=None) -> list:
         front = []
     written += figures
     report = out / 'SWEEP.md'
-    report.write_text(_markdown(root, data, axes, rows, figures, front))
+    report.write_text(_markdown(root, data, axes, rows, figures, front, marks))
     written.append(report)
     return written
