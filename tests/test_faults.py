@@ -294,6 +294,8 @@ def orphans(run: AjRun) -> str:
         lines.append(f'{name} (pid {pid}) wchan {wchan}; ' + ' '.join(s.strip() for s in status)
                      + '\n    ' + '\n    '.join(tail))
         os.kill(pid, sig.SIGKILL)
+    if not lines:
+        return 'orphaned nodes: none were left by the time they were listed, just after the wait'
     return 'orphaned nodes:\n' + '\n'.join(lines)
 
 
@@ -308,11 +310,14 @@ def test_sigkill_of_the_runner_leaves_no_orphan_and_a_complete_bag(tmp_path, ros
         run.proc.kill()
         run.proc.wait(10)
         t0 = time.monotonic()
-        gone = wait_until(lambda: not node_pids(run.params_file), 20)
+        # node_main's watchdog ends a node SHUTDOWN_GRACE + 5 s after SIGTERM at the latest
+        gone = wait_until(lambda: not node_pids(run.params_file), 30)
         took = time.monotonic() - t0
+        # described now, before close() kills what is left (that left the message empty)
+        left = '' if gone else orphans(run)
     finally:
         run.close()
-    assert gone, orphans(run)
+    assert gone, left
     info = bag_info(run.out / 'bag')  # closed by the recorder on SIGTERM: indexed and complete
     assert info.message_count > 0
     assert_prefix_of_every_episode(step_keys(run.out / 'bag'))
