@@ -3,7 +3,7 @@
 name: j0_rho
 preset: shrl
 episodes: 150
-seed: 1
+seed: 101
 seeds: 10
 judge_row: 1
 axes:
