@@ -11,7 +11,7 @@ replay, bench.
            [--load-tables DIR] [--greedy] [--freeze]
     aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
     aj tune flat|hrl|judge [--space FILE] [--seeds 1-5] [--budget N]
-           [--sampler grid|random|lhs|tpe] [--sampler-seed S] [--batch B] [--world WORLD]
+           [--sampler grid|one-at-a-time|random|lhs|tpe] [--sampler-seed S] [--batch B] [--world WORLD]
            [--episodes E] [--max-steps M] [--last L (flat, hrl)] [--level LEVEL (judge)]
            [--agent-config FILE] [--out DIR] [--workers W] [--cluster ...]
     aj report PATH [--out DIR]
@@ -218,7 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help='tuning seeds (default 1-5)')
     tune.add_argument('--budget', type=_positive_int, default=16,
                       help='settings tried, the base included (default 16)')
-    tune.add_argument('--sampler', choices=('grid', 'random', 'lhs', 'tpe'), default='lhs')
+    tune.add_argument('--sampler', choices=('grid', 'one-at-a-time', 'random', 'lhs', 'tpe'),
+                      default='lhs')
     tune.add_argument('--sampler-seed', type=_seed, default=0)
     tune.add_argument('--batch', type=_positive_int, default=4,
                       help='settings per round of the tpe sampler (default 4)')

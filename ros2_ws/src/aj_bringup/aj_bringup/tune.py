@@ -6,7 +6,9 @@ does, restricted to `agent.<section>.<key>` of the learner's own sections (lists
 `{uniform|log_uniform: [low, high]}` ranges of a float field); what the paper fixes is refused
 (Table 1's epsilon; range bins other than Section IV's three levels). The first setting tried is always the base (the defaults, or
 `agent_config`): the search is around it. The sampler then draws the rest of `budget`:
-`grid` (every combination, which the budget must hold), `random` or `lhs` (seeded), or `tpe`
+`grid` (every combination, which the budget must hold), `one-at-a-time` (each axis's other
+choices alone, the rest at the base's values: a screening of one setting per choice, which the
+budget must hold), `random` or `lhs` (seeded), or `tpe`
 (Optuna's TPE sampler, seeded, told the scores in rounds of `batch` settings, so the settings
 drawn depend on the seeds and the scores only, never on the backend or the number of workers).
 
@@ -49,7 +51,9 @@ FIXED = ('epsilon',)
 #: Range bins whose number the paper fixes (Section IV: sensor resolution 3, Critical, Close,
 #: Far): a space may move their two edges, not add a level.
 THREE_LEVELS = ('agent.flat.range_thresholds', 'agent.tactician.range_thresholds')
-SAMPLERS = ('grid', 'random', 'lhs', 'tpe')
+SAMPLERS = ('grid', 'one-at-a-time', 'random', 'lhs', 'tpe')
+#: Samplers that try a fixed list of settings (lists of choices only; the budget must hold it).
+LISTED = ('grid', 'one-at-a-time')
 SPACE_KEYS = ('axes',)
 #: What `aj tune` searches: a learner's settings, or the judge's open choices.
 KINDS = tuple(LEARNERS) + ('judge',)
@@ -259,9 +263,9 @@ def make_search(learner: str, space: str | None = None, seeds: str = '1-5', budg
                    max_steps=max_steps, agent_config=agent_config).validate()
     space = os.path.abspath(space or default_space(learner))
     axes = load_space(space, learner, base, level)
-    if sampler == 'grid':
+    if sampler in LISTED:
         if any(axis.kind != 'grid' for axis in axes):
-            raise ValueError(f'{space}: --sampler grid needs lists of values, not ranges')
+            raise ValueError(f'{space}: --sampler {sampler} needs lists of values, not ranges')
     return Search(learner, space, base, count, axes, sampler, sampler_seed, budget, batch, last,
                   level, ROWS if learner == 'judge' else ())
 
@@ -287,12 +291,16 @@ def _choice(axis, u: float):
 
 
 def drawn_points(search: Search, base_point: dict) -> list:
-    """The settings a grid, random or lhs search tries after the base, distinct, in order."""
+    """The settings a grid, one-at-a-time, random or lhs search tries after the base,
+    distinct, in order."""
     import itertools
     seen, points = {_key(base_point)}, []
     if search.sampler == 'grid':
         candidates = (dict(zip((a.key for a in search.axes), combo))
                       for combo in itertools.product(*(a.values for a in search.axes)))
+    elif search.sampler == 'one-at-a-time':
+        candidates = (dict(base_point, **{a.key: value})
+                      for a in search.axes for value in a.values)
     else:
         def candidates_from(seed):
             for row in sample_unit(search.sampler, search.budget, len(search.axes), seed):
@@ -300,15 +308,16 @@ def drawn_points(search: Search, base_point: dict) -> list:
         candidates = itertools.chain.from_iterable(
             candidates_from(search.sampler_seed + k) for k in range(20))
     for point in candidates:
-        if len(points) >= search.budget - 1 and search.sampler != 'grid':
+        if len(points) >= search.budget - 1 and search.sampler not in LISTED:
             break
         if _key(point) not in seen:
             seen.add(_key(point))
             points.append(point)
-    if search.sampler == 'grid' and len(points) > search.budget - 1:
-        raise ValueError(f'--budget: the grid of {search.space} has {len(points)} settings '
-                         f'besides the base, more than a budget of {search.budget} holds')
-    if search.sampler != 'grid' and len(points) < search.budget - 1:
+    if search.sampler in LISTED and len(points) > search.budget - 1:
+        raise ValueError(f'--budget: the {search.sampler} search of {search.space} has '
+                         f'{len(points)} settings besides the base, more than a budget of '
+                         f'{search.budget} holds')
+    if search.sampler not in LISTED and len(points) < search.budget - 1:
         raise ValueError(f'{search.space}: only {len(points) + 1} distinct settings drawn for '
                          f'a budget of {search.budget}; use --sampler grid or a smaller budget')
     return points

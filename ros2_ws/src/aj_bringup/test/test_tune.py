@@ -11,6 +11,7 @@ eight Table 3 rows, and its table is the same with one worker or two."""
 import csv
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -76,6 +77,11 @@ def test_the_search_prefers_the_setting_known_to_be_better(tmp_path):
      'more than a budget of 2'),
     ('axes: {agent.flat.alpha: {uniform: [0.1, 0.3]}}', ('--sampler', 'grid'),
      'needs lists of values'),
+    ('axes: {agent.flat.alpha: {uniform: [0.1, 0.3]}}', ('--sampler', 'one-at-a-time'),
+     '--sampler one-at-a-time needs lists of values'),
+    ('axes: {agent.flat.alpha: [0.1, 0.3, 0.5], agent.flat.gamma: [0.9, 0.99]}',
+     ('--sampler', 'one-at-a-time', '--budget', '4'),
+     'one-at-a-time search of .* has 4 settings besides the base, more than a budget of 4'),
     ('axes: {agent.flat.alpha: [0.1]}', ('--seeds', '5-1'), '--seeds'),
     ('axes: {agent.flat.alpha: [0.1]}', ('--last', '50', '--episodes', '40'), '--last'),
 ])
@@ -86,8 +92,21 @@ def test_a_bad_space_is_one_error_line_and_starts_nothing(tmp_path, body, flags,
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2, result.stderr
     assert len(lines) == 1 and lines[0].startswith('error: '), lines
-    assert message in lines[0], lines[0]
+    assert re.search(message, lines[0]), lines[0]
     assert not out.exists()
+
+
+def test_one_at_a_time_sets_each_choice_alone_around_the_base():
+    """The judge's shipped space, one choice changed at a time from the defaults: one setting
+    per choice that differs from the base's, in the space's order, none twice."""
+    search = tune.make_search('judge', sampler='one-at-a-time', budget=48)
+    base = {a.key: tune._spelled(a, tune.current_value(search.base, a.key)) for a in search.axes}
+    points = tune.drawn_points(search, base)
+    expected = [dict(base, **{a.key: v}) for a in search.axes for v in a.values
+                if v != base[a.key]]
+    assert points == expected
+    assert all(sum(p[k] != base[k] for k in base) == 1 for p in points)
+    assert len(points) == sum(len(a.values) - 1 for a in search.axes)
 
 
 def test_the_shipped_spaces_load():
