@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from aj_analysis.stats import mean_ci
+from aj_sim.world import DEFAULT_WORLD
 
 TABLE_CSV = 'sweep_table.csv'
 TABLE_PARQUET = 'sweep_table.parquet'
@@ -153,8 +154,9 @@ def _label(value) -> str:
         return '·'
     if isinstance(value, float):
         return f'{value:.4g}'
-    return os.path.splitext(os.path.basename(str(value)))[0] if isinstance(value, str) else \
-        str(value)
+    if isinstance(value, str) and value.endswith(('.yaml', '.yml')):
+        return os.path.splitext(os.path.basename(value))[0]  # a world or settings file
+    return str(value)
 
 
 def _levels(values: list, bins: int = 6):
@@ -290,7 +292,7 @@ def _markdown(root: Path, data: dict, axes: list, rows: list, figures: list, fro
     spec = data['spec']
     counts = {s: sum(r['status'] == s for r in rows) for s in ('done', 'failed', 'missing')}
     lines = [f'# Sweep {spec["name"]}', '',
-             f'{spec["preset"]} on {spec["world"] or "building"}, {spec["episodes"]} episodes, '
+             f'{spec["preset"]} on {spec["world"] or DEFAULT_WORLD}, {spec["episodes"]} episodes, '
              f'step cap {spec["max_steps"] or "env default"}, {spec["seeds"]} seeds from '
              f'{spec["seed"]}; {len(data["points"])} points, {len(rows)} trials: '
              f'{counts["done"]} done, {counts["failed"]} failed, {counts["missing"]} missing.',

@@ -4,6 +4,7 @@ judge and agent axes reaching the run, the tidy table, failures, resume and refu
 import csv
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -13,7 +14,8 @@ import pytest
 from aj_bringup import experiment, sweep
 from aj_bringup.batch import run_batch
 from aj_bringup.presets import RunSpec
-from aj_analysis.sweep_report import TABLE_CSV, TABLE_PARQUET, pareto_front
+from aj_analysis.sweep_report import TABLE_CSV, TABLE_PARQUET, pareto_front, write_sweep_report
+from aj_sim.world import DEFAULT_WORLD
 
 SMALL = ('preset: shrl\nworld: hall\nepisodes: 2\nmax_steps: 150\nseed: 3\nseeds: 2\n')
 
@@ -211,7 +213,7 @@ def test_ablation_findings_per_choice_use_the_baseline_for_presets_left_out(tmp_
                  '  - {name: defaults, preset: shrl}\n'
                  '  - {name: world_frame, preset: hrl, agent.tactician.frame: world}\n'
                  '  - {name: world_frame, preset: shrl, agent.tactician.frame: world}\n'
-                 '  - {name: flat_gamma, preset: flat, agent.flat.gamma: 0.9}\n')
+                 '  - {name: flat_gamma_0.9, preset: flat, agent.flat.gamma: 0.9}\n')
     out = tmp_path / 'out'
     assert sweep.run_sweep(path, out=str(out), workers=2, quiet=True) == 0
     total = {}
@@ -219,24 +221,32 @@ def test_ablation_findings_per_choice_use_the_baseline_for_presets_left_out(tmp_
         key = (row['name'], row['preset'])
         total[key] = total.get(key, 0) + float(row['collisions'])
     rows = {row['name']: row for row in ablation_rows(out)}
-    assert list(rows) == ['defaults', 'world_frame', 'flat_gamma']
+    assert list(rows) == ['defaults', 'world_frame', 'flat_gamma_0.9']
     assert rows['world_frame']['presets'] == ['hrl', 'shrl']
     assert rows['world_frame']['factor'] == pytest.approx(
         total[('defaults', 'flat')] / total[('world_frame', 'hrl')])
-    assert rows['flat_gamma']['factor'] == pytest.approx(
-        total[('flat_gamma', 'flat')] / total[('defaults', 'hrl')])
+    assert rows['flat_gamma_0.9']['factor'] == pytest.approx(
+        total[('flat_gamma_0.9', 'flat')] / total[('defaults', 'hrl')])
     assert rows['world_frame']['judge_change'] == pytest.approx(
         total[('world_frame', 'shrl')] / total[('world_frame', 'hrl')] - 1)
-    assert rows['flat_gamma']['judge_change'] == rows['defaults']['judge_change']
+    assert rows['flat_gamma_0.9']['judge_change'] == rows['defaults']['judge_change']
     assert {rows[n]['flat_vs_hrl'] for n in rows} <= {'PASS', 'WEAK', 'FAIL'}
     report = (out / 'SWEEP.md').read_text()
     assert '## Findings per choice' in report and '| world_frame | hrl, shrl |' in report
+    assert re.search(r'^\| p0006( \*)? \| flat_gamma_0\.9 \| flat \|', report, re.M)  # not a file
+    assert report.splitlines()[2].startswith('shrl on hall, 2 episodes')
     # a hierarchy choice run without the judge has no judge finding (not the baseline's shrl)
     data = json.loads((out / 'sweep.json').read_text())
     data['points'] = [p for p in data['points'] if p['point'] != 'p0005']
     (out / 'sweep.json').write_text(json.dumps(data))
     rows = {row['name']: row for row in ablation_rows(out)}
     assert 'judge_vs_hrl' not in rows['world_frame'] and 'flat_vs_hrl' in rows['world_frame']
+    # a spec without a world ran in the env's default world, and the report says which
+    data['spec']['world'] = None
+    (out / 'sweep.json').write_text(json.dumps(data))
+    write_sweep_report(out)
+    assert (out / 'SWEEP.md').read_text().splitlines()[2].startswith(
+        f'shrl on {DEFAULT_WORLD}, 2 episodes')
 
 
 def test_the_papers_table3_rows_are_found_among_the_points(tmp_path):
