@@ -10,10 +10,11 @@ replay, bench.
            [--judge-config FILE] [--out DIR] [--cluster local:N|tcp://HOST:PORT] [--save-tables]
            [--load-tables DIR] [--greedy] [--freeze]
     aj sweep SPEC.yaml [--out DIR] [--workers W] [--cluster local:N|tcp://HOST:PORT]
+           [--reuse DIR]
     aj tune flat|hrl|judge [--space FILE] [--seeds 1-5] [--budget N]
-           [--sampler grid|one-at-a-time|random|lhs|tpe] [--sampler-seed S] [--batch B] [--world WORLD]
-           [--episodes E] [--max-steps M] [--last L (flat, hrl)] [--level LEVEL (judge)]
-           [--agent-config FILE] [--out DIR] [--workers W] [--cluster ...]
+           [--sampler grid|one-at-a-time|random|lhs|tpe] [--sampler-seed S] [--batch B]
+           [--world WORLD] [--episodes E] [--max-steps M] [--last L (flat, hrl)]
+           [--level LEVEL (judge)] [--agent-config FILE] [--out DIR] [--workers W] [--cluster ...]
     aj report PATH [--out DIR]
     aj replay BAG [--rate R]
     aj bag reindex BAG
@@ -206,6 +207,10 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument('--out', default=None, help='sweep folder (default: runs/<time>_sweep_NAME)')
     swp.add_argument('--workers', type=_positive_int, default=None)
     swp.add_argument('--cluster', type=_cluster, default=None, help=CLUSTER_HELP)
+    swp.add_argument('--reuse', type=_existing_dir, action='append', default=[], metavar='DIR',
+                     help='copy, instead of running, the finished trials of the same runs '
+                          'found in DIR (an experiment or sweep folder of this code); '
+                          'may be given more than once')
 
     tune = sub.add_parser('tune', help="search a learner's open settings for its best return, "
                                        "or the judge's for Table 3's interjection rates")
@@ -305,7 +310,8 @@ def _cmd_experiment(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from aj_bringup.sweep import run_sweep
-    return run_sweep(args.spec, out=args.out, workers=args.workers, cluster=args.cluster)
+    return run_sweep(args.spec, out=args.out, workers=args.workers, cluster=args.cluster,
+                     reuse=tuple(args.reuse))
 
 
 def _cmd_tune(args) -> int:

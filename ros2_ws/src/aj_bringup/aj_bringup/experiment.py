@@ -162,6 +162,61 @@ def copy_trial(source: Task, task: Task) -> None:
     write_whole(task.folder, write)
 
 
+#: The run.json fields that make a run what it is, besides its judges (run_identity); the
+#: others name the trial (study, setting, trial, same_run_as) or were measured (steps).
+IDENTITY = ('preset', 'agent', 'episodes', 'seed', 'judged_levels', 'battery', 'world',
+            'max_steps', 'mode', 'rtf', 'runner', 'agent_config', 'agent_params', 'sim_config',
+            'world_physics', 'v_safe', 'load_tables', 'greedy', 'freeze')
+
+
+def run_identity(meta: dict) -> str:
+    """A key that two run.json records (or a RunSpec's meta()) share exactly when they are
+    the same run: the IDENTITY fields, and the judge of each judged level as it acts (its own
+    setting and options when set, else the Table 3 row's), not how it was asked for (a row
+    number, a sweep axis, a judge file). With no judged level the row's setting stays in."""
+    key = {field: meta.get(field) for field in IDENTITY}
+    key['runner'] = key['runner'] or 'in-process'
+    levels = meta.get('judged_levels') or []
+    own = meta.get('judges') or {}
+    key['judges'] = {level: own.get(level, meta.get('judge')) for level in levels} \
+        if levels else meta.get('judge')
+    return json.dumps(key, sort_keys=True)
+
+
+def reuse_trials(tasks, folders, out=sys.stderr) -> int:
+    """Give each unfinished task the files of a finished trial of the same run
+    (run_identity) found anywhere under `folders` (experiment, sweep or trial folders), with
+    copy_trial; how many. The runs are deterministic, so a copy is what running the task would
+    write, provided the folders were made by this version of the code. ValueError for a
+    folder that does not exist."""
+    index = {}
+    for root in folders:
+        if not os.path.isdir(root):
+            raise ValueError(f'--reuse {root}: not a folder')
+        for path in sorted(glob.glob(os.path.join(glob.escape(root), '**', RUN_JSON),
+                                     recursive=True)):
+            if '.partial' in path:
+                continue
+            try:
+                with open(path) as f:
+                    meta = json.load(f)
+            except (OSError, ValueError) as exc:
+                print(f'warning: --reuse: skipped {path}: cannot read it: {exc}', file=out)
+                continue
+            if isinstance(meta, dict) and 'preset' in meta and 'seed' in meta:
+                index.setdefault(run_identity(meta), os.path.dirname(path))
+    reused = 0
+    for task in tasks:
+        if is_done(task):
+            continue
+        source = index.get(run_identity(task.spec.meta()))
+        if source and os.path.abspath(source) != os.path.abspath(task.folder):
+            os.makedirs(os.path.dirname(task.folder), exist_ok=True)
+            copy_trial(Task('reuse', '', 0, task.spec, source), task)
+            reused += 1
+    return reused
+
+
 def write_whole(folder: str, write) -> None:
     """Write a folder whole or not at all: `write(tmp)` fills a temporary sibling folder of its
     own, renamed into place when complete. A trial is deterministic, so when two writers race

@@ -508,24 +508,35 @@ def failure_summary(what: str, done: int, total: int, failures: list) -> tuple:
 
 
 def run_sweep(path: str, out: str | None = None, workers: int | None = None,
-              cluster: str | None = None, quiet: bool = False, report: bool = True) -> int:
+              cluster: str | None = None, quiet: bool = False, report: bool = True,
+              reuse: tuple = ()) -> int:
     """Run (or resume) a sweep, then write its table, figures and SWEEP.md; the exit status
-    (0, 1 if a trial failed, 130 if interrupted)."""
-    from aj_bringup.experiment import Progress, check_finished, interrupted, is_done
+    (0, 1 if a trial failed, 130 if interrupted). `reuse`: folders whose finished trials of
+    the same runs are copied instead of run (experiment.reuse_trials)."""
+    from aj_bringup.experiment import (Progress, check_finished, interrupted, is_done,
+                                       reuse_trials)
     sweep = load_sweep(path)
     out = os.path.abspath(out or default_out(sweep.name))
+    for folder in reuse:
+        if not os.path.isdir(folder):
+            raise ValueError(f'--reuse {folder}: not a folder')
     grown = check_folder(out, sweep, more_seeds=True)
     tasks = plan_sweep(sweep, out)
     done_before = check_finished(tasks)
-    backend = open_backend(cluster, workers, len(tasks) - done_before)
     stream = open(os.devnull, 'w') if quiet else sys.stderr
+    reused = 0
+    if reuse:
+        write_sweep_json(out, sweep)
+        reused = reuse_trials(tasks, reuse, out=stream)
+    backend = open_backend(cluster, workers, len(tasks) - done_before - reused)
     try:
         write_sweep_json(out, sweep)
         print(f'sweep {sweep.name}: {len(sweep.points)} points x {sweep.seeds} seeds = '
-              f'{len(tasks)} trials ({done_before} already done), {backend.name}, '
+              f'{len(tasks)} trials ({done_before} already done'
+              + (f', {reused} copied from --reuse' if reuse else '') + f'), {backend.name}, '
               f'output {out}' + (f'; seeds {grown} -> {sweep.seeds}' if grown else ''),
               file=stream)
-        progress = Progress(len(tasks), done_before, backend.workers, stream=stream)
+        progress = Progress(len(tasks), done_before + reused, backend.workers, stream=stream)
         failures = run_tasks(tasks, backend, progress)
     except KeyboardInterrupt:
         print(file=sys.stderr)

@@ -294,3 +294,39 @@ def test_more_seeds_extend_a_sweep_and_fewer_are_refused(tmp_path, capsys):
     other = write(tmp_path, SMALL.replace('seeds: 2', 'seeds: 3') + body.replace('0.5', '0.4'))
     result = aj('sweep', other, '--out', str(out))
     assert result.returncode == 2 and 'made with another spec' in result.stderr
+
+
+def test_reuse_copies_the_same_runs_from_an_experiment_folder(tmp_path):
+    """`--reuse DIR`: a point whose run is a finished trial of DIR (here Table 3 row 5, asked
+    for as phi 0.95 x rho 2.0 over row 1) gets that trial's files instead of a run, with
+    `same_run_as`; a point that is no trial of DIR runs. The folder and its table equal a sweep
+    that ran everything; a folder that is not there is one error line."""
+    exp = tmp_path / 'exp'
+    made = aj('experiment', 'shrl', '--judge-preset', '5', '--episodes', '2', '--max-steps',
+              '150', '--world', 'hall', '--seed', '3', '--trials', '2', '--workers', '1',
+              '--out', str(exp))
+    assert made.returncode == 0, made.stderr
+    path = write(tmp_path, SMALL + 'axes:\n  judge.tactician.rho: [1.5, 2.0]\n')
+    out, fresh = tmp_path / 'out', tmp_path / 'fresh'
+    result = aj('sweep', path, '--out', str(out), '--workers', '1', '--reuse', str(exp))
+    assert result.returncode == 0, result.stderr
+    assert '(0 already done, 2 copied from --reuse)' in result.stderr, result.stderr
+    assert sweep.run_sweep(path, out=str(fresh), workers=1, quiet=True) == 0
+    for k in (1, 2):
+        copied = json.loads((out / 'runs' / 'p0002' / f'trial_{k}' / 'run.json').read_text())
+        assert copied['same_run_as'].endswith(f'exp/trial_{k}')
+        assert 'same_run_as' not in json.loads(
+            (out / 'runs' / 'p0001' / f'trial_{k}' / 'run.json').read_text())
+        for point in ('p0001', 'p0002'):
+            mine, theirs = (d / 'runs' / point / f'trial_{k}' for d in (out, fresh))
+            names = sorted(p.name for p in mine.iterdir())
+            assert names == sorted(p.name for p in theirs.iterdir())
+            for name in names:
+                if name != 'run.json' and name != 'timing.json':
+                    assert (mine / name).read_bytes() == (theirs / name).read_bytes(), name
+    assert (out / TABLE_CSV).read_text() == (fresh / TABLE_CSV).read_text()
+    missing = aj('sweep', path, '--out', str(tmp_path / 'other'), '--reuse',
+                 str(tmp_path / 'nowhere'))
+    assert missing.returncode == 2
+    assert f'argument --reuse: no such folder: {tmp_path / "nowhere"}' in missing.stderr
+    assert not (tmp_path / 'other').exists()
