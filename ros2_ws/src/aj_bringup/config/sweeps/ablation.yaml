@@ -5,6 +5,7 @@
 # choices run with and without the tactician judge (hrl, shrl), flat SARSA's alone. The first
 # three points are today's defaults, the study's baseline.
 # aj sweep ros2_ws/src/aj_bringup/config/sweeps/ablation.yaml --out runs/ablation
+#   (--reuse runs/heldout-all copies its three baseline points from `aj experiment all --seed 101`)
 name: ablation
 preset: shrl
 episodes: 150

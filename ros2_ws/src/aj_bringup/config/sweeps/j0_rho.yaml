@@ -1,5 +1,6 @@
 # Table 3 extended: the tactician judge's initial overrule probability j0 against rho, phi 0.95.
 # aj sweep ros2_ws/src/aj_bringup/config/sweeps/j0_rho.yaml --out runs/sweep_j0_rho
+#   (--reuse runs/heldout-all copies its four paper-row points from `aj experiment all --seed 101`)
 name: j0_rho
 preset: shrl
 episodes: 150
