@@ -143,14 +143,25 @@ def cost(task: Task) -> float:
     return task.spec.episodes * cap * fraction * per_step
 
 
+#: Every field RunSpec.meta() may write to run.json (copy_trial replaces them all).
+SPEC_FIELDS = ('preset', 'agent', 'episodes', 'seed', 'judged_levels', 'judge_row', 'judge',
+               'battery', 'world', 'max_steps', 'mode', 'rtf', 'agent_config', 'sim_config',
+               'world_physics', 'v_safe', 'judges', 'judge_config', 'agent_params',
+               'load_tables', 'greedy', 'freeze')
+
+
 def copy_trial(source: Task, task: Task) -> None:
     """Give `task` the files of the finished trial `source` of an equal RunSpec (the run is
     deterministic: running it again would write the same files). run.json is the source's
-    with this task's study, setting and trial, and `same_run_as` (the source folder, relative
-    to this one's). Written like a run: a temporary folder renamed when complete."""
+    with this task's spec (SPEC_FIELDS), study, setting and trial, and `same_run_as` (the
+    source folder, relative to this one's). Written like a run: a temporary folder renamed
+    when complete."""
     with open(os.path.join(source.folder, RUN_JSON)) as f:
         meta = json.load(f)
-    meta.update(study=task.study, setting=task.setting, trial=task.trial,
+    # the spec as this task asks for it (a run reused from another study may have been asked
+    # for otherwise, e.g. by Table 3 row number), what was measured as the source recorded it
+    meta = {key: value for key, value in meta.items() if key not in SPEC_FIELDS}
+    meta.update(task.spec.meta(), study=task.study, setting=task.setting, trial=task.trial,
                 same_run_as=os.path.relpath(source.folder, task.folder))
 
     def write(tmp):

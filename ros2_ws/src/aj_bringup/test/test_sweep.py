@@ -324,7 +324,16 @@ def test_reuse_copies_the_same_runs_from_an_experiment_folder(tmp_path):
             for name in names:
                 if name != 'run.json' and name != 'timing.json':
                     assert (mine / name).read_bytes() == (theirs / name).read_bytes(), name
+            # run.json says what this sweep asked for (row 1 with rho 2.0), not row 5
+            meta = json.loads((mine / 'run.json').read_text())
+            meta.pop('same_run_as', None)
+            assert meta == json.loads((theirs / 'run.json').read_text())
+            assert set(meta) - {'study', 'setting', 'trial', 'steps', 'runner'} <= \
+                set(experiment.SPEC_FIELDS), meta
     assert (out / TABLE_CSV).read_text() == (fresh / TABLE_CSV).read_text()
+    # and the folder resumes as any other: every trial done, nothing run again
+    again = aj('sweep', path, '--out', str(out), '--workers', '1')
+    assert again.returncode == 0 and '(4 already done)' in again.stderr, again.stderr
     missing = aj('sweep', path, '--out', str(tmp_path / 'other'), '--reuse',
                  str(tmp_path / 'nowhere'))
     assert missing.returncode == 2
