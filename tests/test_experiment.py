@@ -41,8 +41,11 @@ def test_interrupted_experiment_keeps_finished_trials_and_resumes(tmp_path):
     args = [sys.executable, '-m', 'aj_bringup.cli', 'experiment', 'hrl', '--trials', '6',
             '--episodes', '3', '--max-steps', '2000', '--seed', '5', '--workers', '1',
             '--out', str(out)]
+    # SIGINT as a terminal's Ctrl-C delivers it: the child starts with the default action even
+    # when this test runs in a background job, whose children inherit SIGINT ignored
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (out / 'trial_2' / 'run.json').exists():
         time.sleep(0.05)
