@@ -143,24 +143,17 @@ def cost(task: Task) -> float:
     return task.spec.episodes * cap * fraction * per_step
 
 
-#: Every field RunSpec.meta() may write to run.json (copy_trial replaces them all).
-SPEC_FIELDS = ('preset', 'agent', 'episodes', 'seed', 'judged_levels', 'judge_row', 'judge',
-               'battery', 'world', 'max_steps', 'mode', 'rtf', 'agent_config', 'sim_config',
-               'world_physics', 'v_safe', 'judges', 'judge_config', 'agent_params',
-               'load_tables', 'greedy', 'freeze')
-
-
 def copy_trial(source: Task, task: Task) -> None:
     """Give `task` the files of the finished trial `source` of an equal RunSpec (the run is
     deterministic: running it again would write the same files). run.json is the source's
-    with this task's spec (SPEC_FIELDS), study, setting and trial, and `same_run_as` (the
+    with this task's spec (RunSpec.META_FIELDS), study, setting and trial, and `same_run_as` (the
     source folder, relative to this one's). Written like a run: a temporary folder renamed
     when complete."""
     with open(os.path.join(source.folder, RUN_JSON)) as f:
         meta = json.load(f)
     # the spec as this task asks for it (a run reused from another study may have been asked
     # for otherwise, e.g. by Table 3 row number), what was measured as the source recorded it
-    meta = {key: value for key, value in meta.items() if key not in SPEC_FIELDS}
+    meta = {key: value for key, value in meta.items() if key not in RunSpec.META_FIELDS}
     meta.update(task.spec.meta(), study=task.study, setting=task.setting, trial=task.trial,
                 same_run_as=os.path.relpath(source.folder, task.folder))
 
@@ -173,11 +166,11 @@ def copy_trial(source: Task, task: Task) -> None:
     write_whole(task.folder, write)
 
 
-#: The run.json fields that make a run what it is, besides its judges (run_identity); the
-#: others name the trial (study, setting, trial, same_run_as) or were measured (steps).
-IDENTITY = ('preset', 'agent', 'episodes', 'seed', 'judged_levels', 'battery', 'world',
-            'max_steps', 'mode', 'rtf', 'runner', 'agent_config', 'agent_params', 'sim_config',
-            'world_physics', 'v_safe', 'load_tables', 'greedy', 'freeze')
+#: The run.json fields that make a run what it is, besides its judges (run_identity): the
+#: spec's, and the runner that ran it; the others name the trial (study, setting, trial,
+#: same_run_as) or were measured (steps).
+IDENTITY = tuple(f for f in RunSpec.META_FIELDS if f not in RunSpec.JUDGE_META_FIELDS) + \
+    ('runner',)
 
 
 def run_identity(meta: dict) -> str:
@@ -194,12 +187,12 @@ def run_identity(meta: dict) -> str:
     return json.dumps(key, sort_keys=True)
 
 
-def reuse_trials(tasks, folders, out=sys.stderr) -> int:
-    """Give each unfinished task the files of a finished trial of the same run
-    (run_identity) found anywhere under `folders` (experiment, sweep or trial folders), with
-    copy_trial; how many. The runs are deterministic, so a copy is what running the task would
-    write, provided the folders were made by this version of the code. ValueError for a
-    folder that does not exist."""
+def reusable_trials(tasks, folders, out=sys.stderr) -> list:
+    """[(source folder, task)] for each unfinished task that is the same run (run_identity)
+    as a finished trial found anywhere under `folders` (experiment, sweep or trial folders).
+    Reads only; ValueError for a folder that does not exist. The runs are deterministic, so a
+    copy (copy_reused) is what running the task would write, provided the folders were made
+    by this version of the code."""
     index = {}
     for root in folders:
         if not os.path.isdir(root):
@@ -216,16 +209,21 @@ def reuse_trials(tasks, folders, out=sys.stderr) -> int:
                 continue
             if isinstance(meta, dict) and 'preset' in meta and 'seed' in meta:
                 index.setdefault(run_identity(meta), os.path.dirname(path))
-    reused = 0
+    found = []
     for task in tasks:
         if is_done(task):
             continue
         source = index.get(run_identity(task.spec.meta()))
         if source and os.path.abspath(source) != os.path.abspath(task.folder):
-            os.makedirs(os.path.dirname(task.folder), exist_ok=True)
-            copy_trial(Task('reuse', '', 0, task.spec, source), task)
-            reused += 1
-    return reused
+            found.append((source, task))
+    return found
+
+
+def copy_reused(found: list) -> None:
+    """Give each task of reusable_trials its source's files (copy_trial)."""
+    for source, task in found:
+        os.makedirs(os.path.dirname(task.folder), exist_ok=True)
+        copy_trial(Task('reuse', '', 0, task.spec, source), task)
 
 
 def write_whole(folder: str, write) -> None:

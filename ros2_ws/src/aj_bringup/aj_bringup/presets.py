@@ -277,8 +277,17 @@ class RunSpec:
             (levels.add if on else levels.discard)(level)
         return dataclasses.replace(self, judges=tuple(sorted(levels, key=LEVELS.index)))
 
+    #: Every field meta() may write (some only when set); the judge's are JUDGE_META_FIELDS.
+    META_FIELDS = ('preset', 'agent', 'episodes', 'seed', 'judged_levels', 'judge_row', 'judge',
+                   'battery', 'world', 'max_steps', 'mode', 'rtf', 'agent_config', 'sim_config',
+                   'world_physics', 'v_safe', 'judges', 'judge_config', 'agent_params',
+                   'load_tables', 'greedy', 'freeze')
+    #: The meta() fields that say how the judges were asked for (a row, per-level settings, a
+    #: judge file).
+    JUDGE_META_FIELDS = ('judge_row', 'judge', 'judges', 'judge_config')
+
     def meta(self) -> dict:
-        """What run.json records about the spec."""
+        """What run.json records about the spec (META_FIELDS)."""
         return {
             'preset': self.preset, 'agent': self.agent, 'episodes': self.episodes,
             'seed': self.seed, 'judged_levels': list(self.judged_levels),

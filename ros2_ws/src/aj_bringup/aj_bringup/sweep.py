@@ -512,25 +512,21 @@ def run_sweep(path: str, out: str | None = None, workers: int | None = None,
               reuse: tuple = ()) -> int:
     """Run (or resume) a sweep, then write its table, figures and SWEEP.md; the exit status
     (0, 1 if a trial failed, 130 if interrupted). `reuse`: folders whose finished trials of
-    the same runs are copied instead of run (experiment.reuse_trials)."""
-    from aj_bringup.experiment import (Progress, check_finished, interrupted, is_done,
-                                       reuse_trials)
+    the same runs are copied instead of run (experiment.reusable_trials)."""
+    from aj_bringup.experiment import (Progress, check_finished, copy_reused, interrupted,
+                                       is_done, reusable_trials)
     sweep = load_sweep(path)
     out = os.path.abspath(out or default_out(sweep.name))
-    for folder in reuse:
-        if not os.path.isdir(folder):
-            raise ValueError(f'--reuse {folder}: not a folder')
     grown = check_folder(out, sweep, more_seeds=True)
     tasks = plan_sweep(sweep, out)
     done_before = check_finished(tasks)
     stream = open(os.devnull, 'w') if quiet else sys.stderr
-    reused = 0
-    if reuse:
-        write_sweep_json(out, sweep)
-        reused = reuse_trials(tasks, reuse, out=stream)
+    found = reusable_trials(tasks, reuse, out=stream)
+    reused = len(found)
     backend = open_backend(cluster, workers, len(tasks) - done_before - reused)
     try:
         write_sweep_json(out, sweep)
+        copy_reused(found)
         print(f'sweep {sweep.name}: {len(sweep.points)} points x {sweep.seeds} seeds = '
               f'{len(tasks)} trials ({done_before} already done'
               + (f', {reused} copied from --reuse' if reuse else '') + f'), {backend.name}, '

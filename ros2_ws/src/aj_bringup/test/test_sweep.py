@@ -329,7 +329,7 @@ def test_reuse_copies_the_same_runs_from_an_experiment_folder(tmp_path):
             meta.pop('same_run_as', None)
             assert meta == json.loads((theirs / 'run.json').read_text())
             assert set(meta) - {'study', 'setting', 'trial', 'steps', 'runner'} <= \
-                set(experiment.SPEC_FIELDS), meta
+                set(RunSpec.META_FIELDS), meta
     assert (out / TABLE_CSV).read_text() == (fresh / TABLE_CSV).read_text()
     # and the folder resumes as any other: every trial done, nothing run again
     again = aj('sweep', path, '--out', str(out), '--workers', '1')
