@@ -199,8 +199,9 @@ def reusable_trials(tasks, folders, out=sys.stderr) -> list:
             raise ValueError(f'--reuse {root}: not a folder')
         for path in sorted(glob.glob(os.path.join(glob.escape(root), '**', RUN_JSON),
                                      recursive=True)):
-            if '.partial' in path:
-                continue
+            folders_between = os.path.relpath(path, root).split(os.sep)[:-1]
+            if any(name.endswith('.partial') for name in folders_between):
+                continue  # a write_whole folder not yet in place
             try:
                 with open(path) as f:
                     meta = json.load(f)

@@ -49,3 +49,24 @@ def test_only_equal_specs_share_a_trial():
     specs = [t.spec for t in tasks]
     assert len(tasks) == 1 + 3 * 2 + 8 * 2 + 2 * 2
     assert len(set(specs)) == len(specs) - 2  # table2 shrl == table3 row1, two trials
+
+
+def test_reuse_skips_folders_being_written_and_nothing_else(tmp_path):
+    """reusable_trials skips a run.json inside a write_whole temporary (`*.partial`) folder,
+    and only there: a --reuse folder whose own name holds '.partial' is searched."""
+    from aj_bringup.experiment import Task, reusable_trials
+    spec = RunSpec(preset='flat', episodes=2, seed=7, max_steps=30).validate()
+    task = Task('table2', 'flat', 1, spec, str(tmp_path / 'new' / 'trial_1'))
+
+    def finished(folder):
+        os.makedirs(folder)
+        with open(os.path.join(folder, 'run.json'), 'w') as f:
+            json.dump(spec.meta(), f)
+        return str(folder)
+
+    writing = tmp_path / 'busy'
+    finished(writing / 'trial_1.0123456789ab.partial')
+    assert reusable_trials([task], [str(writing)]) == []
+    named = tmp_path / 'runs.partial-copy'
+    source = finished(named / 'flat' / 'trial_1')
+    assert reusable_trials([task], [str(named)]) == [(source, task)]
