@@ -86,7 +86,8 @@ def mean_steps(runs, part):
     ('flat', 'one_wall'), ('flat', 'goal_room'), ('hrl', 'one_wall'),
     pytest.param('hrl', 'goal_room', marks=pytest.mark.xfail(
         strict=True, reason='measured on seeds 101-103: 589 -> 323 actions (first vs last 15 '
-        'episodes), where the tuning seeds gave 495 -> 104 (docs/learning.md)'))])
+        'episodes; seed 101 543 -> 865, 102 538 -> 68, 103 686 -> 35), where the tuning seeds '
+        'gave 495 -> 104 (docs/learning.md)'))])
 def test_clearly_fewer_actions_at_the_end_on_held_out_seeds(family, preset, world):
     runs = family[(preset, world)]
     first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
