@@ -36,6 +36,8 @@ LABELS = {'return': 'return per episode', 'actions': 'actions per episode',
           'interjections_per_action': 'interjections per action'}
 #: Default heatmap measures: what safety costs (return) and buys (fast collisions).
 HEATMAP_MEASURES = ('return', 'fast_collisions')
+#: Added when a judge of the sweep overruled: how often it does (Table 3's measure).
+JUDGE_HEATMAP_MEASURES = ('interjections_per_action',)
 
 
 def is_sweep(path: str) -> bool:
@@ -253,6 +255,11 @@ def heatmap(rows: list, x: str, y: str, measure: str, out: Path, marks=None) -> 
     return path
 
 
+def _judged(rows: list) -> bool:
+    """Whether a judge overruled in some done trial of the sweep."""
+    return any(r['status'] == 'done' and r['interjections'] > 0 for r in rows)
+
+
 def _slug(key: str) -> str:
     return key.replace('.', '-')
 
@@ -385,8 +392,9 @@ def write_sweep_report(sweep_dir, out=None) -> list:
         pairs = [tuple(h) for h in data.get('heatmaps') or []]
         if not pairs and 'tune' not in data['spec'] and 'points' not in data['spec']:
             # a tune's many axes, or listed points: their table instead
+            measures = HEATMAP_MEASURES + (JUDGE_HEATMAP_MEASURES if _judged(rows) else ())
             pairs = [(x, y, m) for i, x in enumerate(axes) for y in axes[i + 1:]
-                     for m in HEATMAP_MEASURES]
+                     for m in measures]
         figures = [heatmap(rows, x, y, m, out, marks) for x, y, m in pairs]
         path, front = pareto_figure(axes, rows, out)
         figures.append(path)

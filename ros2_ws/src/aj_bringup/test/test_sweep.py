@@ -268,6 +268,10 @@ def test_the_papers_table3_rows_are_found_among_the_points(tmp_path):
     assert "## The paper's Table 3 rows among these points" in report
     five = next(p for p, n in marks.items() if n == 5)
     assert f'| 5 | 0.95, 0.95, 2 | {five} |' in report
+    # a judged sweep also maps how often the judge overrules, for every pair of axes
+    for measure in ('return', 'fast_collisions', 'interjections_per_action'):
+        name = f'heatmap_{measure}_judge-tactician-phi_judge-tactician-rho.png'
+        assert (out / name).is_file() and f'({name})' in report, name
 
 
 def test_more_seeds_extend_a_sweep_and_fewer_are_refused(tmp_path, capsys):
