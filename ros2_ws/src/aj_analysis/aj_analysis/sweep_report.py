@@ -38,6 +38,8 @@ LABELS = {'return': 'return per episode', 'actions': 'actions per episode',
 HEATMAP_MEASURES = ('return', 'fast_collisions')
 #: Added when a judge of the sweep overruled: how often it does (Table 3's measure).
 JUDGE_HEATMAP_MEASURES = ('interjections_per_action',)
+#: Measures whose heatmap colours are on a log scale (rates that span orders of magnitude).
+LOG_SCALE = ('interjections', 'interjections_per_action')
 
 
 def is_sweep(path: str) -> bool:
@@ -229,7 +231,12 @@ def heatmap(rows: list, x: str, y: str, measure: str, out: Path, marks=None) -> 
     fig = Figure(figsize=(1.0 + 1.1 * max(len(xs), 3), 1.0 + 0.8 * max(len(ys), 3)))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    image = ax.imshow(np.ma.masked_invalid(grid), origin='lower', aspect='auto',
+    norm = None
+    finite = grid[np.isfinite(grid)]
+    if measure in LOG_SCALE and finite.size and finite.min() > 0:
+        from matplotlib.colors import LogNorm
+        norm = LogNorm(vmin=finite.min(), vmax=max(finite.max(), finite.min() * 1.01))
+    image = ax.imshow(np.ma.masked_invalid(grid), origin='lower', aspect='auto', norm=norm,
                       cmap='viridis_r' if measure != 'return' else 'viridis')
     fig.colorbar(image, ax=ax, label=LABELS[measure])
     for j in range(len(ys)):
