@@ -190,7 +190,7 @@ def paper_rows(root: Path, data: dict) -> dict:
     from aj_judge.level import LEVEL_DEFAULTS
     from aj_judge.presets import preset as judge_row
     # the tactician's options at their defaults (a run.json names them when an axis set them)
-    default = dict(LEVEL_DEFAULTS['tactician'], state='full', unsafe_speed=0.0)
+    default = dict(LEVEL_DEFAULTS['tactician'])
     rows = {n: dataclasses.asdict(judge_row(n)) for n in TABLE3}
     found = {}
     for entry in data['points']:

@@ -96,9 +96,10 @@ def is_done(task: Task) -> bool:
 #: The run.json fields that define a trial; a resumed experiment must ask for the same ones.
 DEFINING = ('preset', 'episodes', 'seed', 'judged_levels', 'judge_row', 'battery', 'world',
             'max_steps', 'agent_config', 'sim_config', 'load_tables', 'greedy', 'freeze',
-            'judge_config')
+            'judge_config', 'judge_options')
 #: DEFINING keys that run.json holds only when set, with the value their absence means.
-OPTIONAL = {'load_tables': None, 'greedy': False, 'freeze': False, 'judge_config': None}
+OPTIONAL = {'load_tables': None, 'greedy': False, 'freeze': False, 'judge_config': None,
+            'judge_options': None}
 
 
 def check_resumable(task: Task) -> None:
@@ -113,6 +114,10 @@ def check_resumable(task: Task) -> None:
     wanted = dict(OPTIONAL, **task.spec.meta())
     recorded = dict(OPTIONAL, **recorded)
     for key in DEFINING:
+        if key == 'judge_options' and recorded[key] is None and wanted[key]:
+            raise ValueError(f'{task.folder}: holds a judged trial whose run.json does not name '
+                             f"its judges' options: it was made by an older version, whose "
+                             f'judge defaults may differ; give another --out')
         if key in recorded and recorded[key] != wanted[key]:
             raise ValueError(f'{task.folder}: holds a trial run with {key} {recorded[key]!r}, '
                              f'this experiment asks for {wanted[key]!r}; resume with the '

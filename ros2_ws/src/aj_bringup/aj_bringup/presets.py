@@ -270,6 +270,14 @@ class RunSpec:
         return {name: value for name, value in self.judge_settings.get(level, {}).items()
                 if name in JUDGE_OPTIONS}
 
+    def judge_options(self) -> dict:
+        """{level: the options its judge acts with (LevelJudge.options)} of each judged level,
+        the level's defaults filled in."""
+        from aj_judge.level import LevelJudge
+        return {level: LevelJudge.for_level(level, self.judge_config_of(level), 0,
+                                            **self.judge_options_of(level)).options
+                for level in self.judged_levels}
+
     def with_judge_switches(self, switches: dict) -> 'RunSpec':
         """Apply `--judge LEVEL=on|off` switches to the preset's judged levels."""
         levels = set(self.judged_levels)
@@ -281,7 +289,7 @@ class RunSpec:
     META_FIELDS = ('preset', 'agent', 'episodes', 'seed', 'judged_levels', 'judge_row', 'judge',
                    'battery', 'world', 'max_steps', 'mode', 'rtf', 'agent_config', 'sim_config',
                    'world_physics', 'v_safe', 'judges', 'judge_config', 'agent_params',
-                   'load_tables', 'greedy', 'freeze')
+                   'load_tables', 'greedy', 'freeze', 'judge_options')
     #: The meta() fields that say how the judges were asked for (a row, per-level settings, a
     #: judge file).
     JUDGE_META_FIELDS = ('judge_row', 'judge', 'judges', 'judge_config')
@@ -304,6 +312,7 @@ class RunSpec:
                            for level in self.judged_levels}}
                if self.judge_params or self.judge_file else {}),
             **({'judge_config': self.judge_settings} if self.judge_file else {}),
+            **({'judge_options': self.judge_options()} if self.judged_levels else {}),
             **({'agent_params': [list(p) for p in self.agent_params]}
                if self.agent_params else {}),
             **({'load_tables': self.tables and os.path.abspath(self.tables),

@@ -70,3 +70,38 @@ def test_reuse_skips_folders_being_written_and_nothing_else(tmp_path):
     named = tmp_path / 'runs.partial-copy'
     source = finished(named / 'flat' / 'trial_1')
     assert reusable_trials([task], [str(named)]) == [(source, task)]
+
+
+def test_a_judged_run_records_the_options_its_judge_acts_with(tmp_path):
+    """run.json names each judged level's options with the defaults filled in: a judge asked
+    for at its default state is the same run as one asked for by row, and a trial recorded
+    without them (an older version, whose defaults may differ) is neither copied by --reuse
+    nor taken on resume."""
+    from aj_bringup.experiment import Task, check_resumable, reusable_trials
+    from aj_judge.level import LEVEL_DEFAULTS, OPTIONS
+    spec = RunSpec(preset='shrl', episodes=2, seed=7, max_steps=30).validate()
+    options = spec.meta()['judge_options']
+    assert options == {'tactician': {k: LEVEL_DEFAULTS['tactician'][k] for k in OPTIONS}}
+    other = 'ranges' if LEVEL_DEFAULTS['tactician']['state'] != 'ranges' else 'full'
+    assert RunSpec(preset='shrl', episodes=2, seed=7, max_steps=30,
+                   judge_params=(('tactician', 'state', other),)).validate() \
+        .meta()['judge_options']['tactician']['state'] == other
+    assert 'judge_options' not in RunSpec(preset='hrl', episodes=2).validate().meta()
+
+    old = dict(spec.meta())
+    del old['judge_options']
+    source = tmp_path / 'old' / 'trial_1'
+    os.makedirs(source)
+    (source / 'run.json').write_text(json.dumps(old))
+    task = Task('table2', 'shrl', 1, spec, str(tmp_path / 'new' / 'trial_1'))
+    assert reusable_trials([task], [str(tmp_path / 'old')]) == []
+    (source / 'run.json').write_text(json.dumps(spec.meta()))
+    assert reusable_trials([task], [str(tmp_path / 'old')]) == [(str(source), task)]
+
+    (source / 'run.json').write_text(json.dumps(old))
+    try:
+        check_resumable(Task('table2', 'shrl', 1, spec, str(source)))
+    except ValueError as exc:
+        assert "does not name its judges' options" in str(exc) and str(source) in str(exc)
+    else:
+        raise AssertionError('a judged trial without its options was taken on resume')

@@ -84,10 +84,15 @@ LEVEL_ACTIONS = {
 TACTICIAN_OPTIONS = tuple(DIRECTIONS) + (RECHARGE, NO_OPTION)
 
 LEVEL_DEFAULTS = {
-    'tactician': {'unsafe': 'collision', 'backup': 'brake', 'backup_action': None},
-    'strategist': {'unsafe': 'collision', 'backup': 'constant', 'backup_action': None},
-    'root': {'unsafe': 'battery_depleted', 'backup': 'constant', 'backup_action': ROOT_RECHARGE},
+    'tactician': {'unsafe': 'collision', 'backup': 'brake', 'backup_action': None,
+                  'unsafe_speed': 0.0, 'state': 'full'},
+    'strategist': {'unsafe': 'collision', 'backup': 'constant', 'backup_action': None,
+                   'unsafe_speed': 0.0, 'state': 'full'},
+    'root': {'unsafe': 'battery_depleted', 'backup': 'constant', 'backup_action': ROOT_RECHARGE,
+             'unsafe_speed': 0.0, 'state': 'full'},
 }
+#: The options of a LevelJudge (LevelJudge.options), each level's defaults in LEVEL_DEFAULTS.
+OPTIONS = ('unsafe', 'unsafe_speed', 'backup', 'backup_action', 'state')
 
 
 def brake_backup(velocity, option) -> Optional[int]:
@@ -133,15 +138,17 @@ class LevelJudge:
 
     def __init__(self, level: str, judge: Judge, unsafe: Optional[str] = None,
                  backup: Optional[str] = None, backup_action: Optional[int] = None,
-                 unsafe_speed: float = 0.0, state: str = 'full'):
+                 unsafe_speed: Optional[float] = None, state: Optional[str] = None):
         if level not in LEVELS:
             raise ValueError(f'level: must be one of {LEVELS}, got {level!r}')
+        defaults = LEVEL_DEFAULTS[level]
+        state = defaults['state'] if state is None else state
+        unsafe_speed = defaults['unsafe_speed'] if unsafe_speed is None else unsafe_speed
         if state not in STATES:
             raise ValueError(f'state: must be one of {STATES}, got {state!r}')
         if state != 'full' and level != 'tactician':
             raise ValueError(f'state: {state} is defined at the tactician level only '
                              f'(level {level!r})')
-        defaults = LEVEL_DEFAULTS[level]
         unsafe = defaults['unsafe'] if unsafe is None else unsafe
         if unsafe not in UNSAFE_EVENTS:
             raise ValueError(f'unsafe: must be one of {UNSAFE_EVENTS}, got {unsafe!r}')
@@ -239,6 +246,12 @@ class LevelJudge:
     def state(self) -> str:
         """What the judge keys on (STATES)."""
         return self._state
+
+    @property
+    def options(self) -> dict:
+        """The options this judge acts with (OPTIONS), its level's defaults filled in: what
+        run.json records of it, so that a run made under other defaults is told apart."""
+        return {name: getattr(self, name) for name in OPTIONS}
 
     @property
     def enabled(self) -> bool:

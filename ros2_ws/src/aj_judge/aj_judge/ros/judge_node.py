@@ -138,13 +138,13 @@ class JudgeNode(Node):
         unsafe = self._declare('unsafe', defaults['unsafe'],
                                'step event flag that makes a transition unsafe',
                                limits=UNSAFE_EVENTS)
-        unsafe_speed = self._declare('unsafe_speed', 0.0,
+        unsafe_speed = self._declare('unsafe_speed', defaults['unsafe_speed'],
                                      'with unsafe collision: a bounce counts as unsafe only from '
                                      'this impact speed on; 0: every bounce [m/s]',
                                      limits=(0.0, UNSAFE_SPEED_MAX))
         backup = self._declare('backup', defaults['backup'], 'how the backup action is chosen',
                                limits=BACKUPS)
-        state = self._declare('state', 'full', 'what the judge keys its probabilities on: the '
+        state = self._declare('state', defaults['state'], 'what the judge keys its probabilities on: the '
                               'proposal state key (full) or, at the tactician, a coarser part',
                               limits=STATES)
         default_action = defaults['backup_action']
