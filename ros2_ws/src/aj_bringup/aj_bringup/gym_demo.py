@@ -143,15 +143,16 @@ def shrl_via_gym(spec: RunSpec) -> RunMetrics:
     """Play `spec` (the hierarchy with a judge at the tactician level only: preset shrl) on
     `gymnasium.make('aj/UavNav-v0', ...)`, the tactician's proposals judged by `JudgeWrapper`.
 
-    The wrapper gets what the runner's `LevelJudge` uses: the tactician's state key, the
-    'brake' backup (`aj_judge.level.brake_backup` on the step's velocity and the active
-    strategy), a bounce as the unsafe event, the generator 'judge/tactician' of the seed. The
-    hierarchy runs unjudged and hears each verdict after the step (`on_verdict`, before its
-    next decision, as the nodes do). Returns the same `RunMetrics` as `batch.run_batch(spec)`.
+    The wrapper gets what the runner's `LevelJudge` uses, from a LevelJudge of the spec's
+    tactician judge (its rules only; the wrapper keeps the table): its state of the
+    tactician's state key, its backup on the step's velocity and the active strategy, its
+    unsafe event, its setting, the generator 'judge/tactician' of the seed. The hierarchy
+    runs unjudged and hears each verdict after the step (`on_verdict`, before its next
+    decision, as the nodes do). Returns the same `RunMetrics` as `batch.run_batch(spec)`.
     """
     from aj_agent.hierarchy import HierarchicalAgent
     from aj_judge.gym_wrapper import JudgeWrapper
-    from aj_judge.level import brake_backup
+    from aj_judge.level import LevelJudge
     from aj_sim.gym_env import ENV_ID, to_observation
     spec.validate()
     if spec.agent != 'hrl' or spec.judged_levels != ('tactician',):
@@ -164,17 +165,20 @@ def shrl_via_gym(spec: RunSpec) -> RunMetrics:
     agent = HierarchicalAgent(spec.agent_settings.hierarchy, seed=spec.seed, judges={},
                               battery=spec.battery_on)
     tactician = agent.tactician
+    config = spec.judge_config_of('tactician')
+    rules = LevelJudge.for_level('tactician', config, spec.seed,
+                                 **spec.judge_options_of('tactician'))
 
     def state(obs, info):
-        return tactician.key(tactician.strategy, to_observation(obs))
+        return rules.key_of(tactician.key(tactician.strategy, to_observation(obs)))
 
     def backup(obs, info):
         step = info['step']
-        return brake_backup((step.velocity_x, step.velocity_y), tactician.strategy)
+        return rules.backup_at((step.velocity_x, step.velocity_y), tactician.strategy)
 
     judged = JudgeWrapper(env, backup=backup, state=state,
-                          unsafe=lambda t: bool(t.info['collision']),
-                          config=spec.judge_config, name='judge/tactician', level='tactician')
+                          unsafe=lambda t: rules.is_unsafe(t.info['step']),
+                          config=config, name='judge/tactician', level='tactician')
     metrics = RunMetrics(v_safe=judged.unwrapped.config.v_safe)
     for episode in range(spec.episodes):
         obs, info = judged.reset(seed=spec.seed if episode == 0 else None)

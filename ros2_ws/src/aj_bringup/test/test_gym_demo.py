@@ -56,6 +56,22 @@ def test_shrl_through_gym_takes_the_specs_sim_settings(tmp_path):
     assert ours != [dataclasses.astuple(r) for r in run_batch(plain).finished()]
 
 
+@pytest.mark.parametrize('options', [
+    (('state', 'ranges'), ('unsafe_speed', 1.0)),
+    (('state', 'strategy_ranges'), ('backup', 'opposite_option')),
+    (('state', 'full'), ('unsafe_after_backup', 'hold'))])
+def test_shrl_through_gym_takes_the_judges_options(options):
+    """The judge's state, backup and unsafe event of the spec act through the wrapper as in
+    the runner, whatever the defaults; each of these settings changes the episodes."""
+    spec = RunSpec(preset='shrl', episodes=2, seed=3, world=str(world_path('hall')),
+                   max_steps=300,
+                   judge_params=tuple(('tactician', k, v) for k, v in options)).validate()
+    ours = [dataclasses.astuple(r) for r in gym_demo.shrl_via_gym(spec).finished()]
+    assert ours == [dataclasses.astuple(r) for r in run_batch(spec).finished()]
+    plain = dataclasses.replace(spec, judge_params=())
+    assert ours != [dataclasses.astuple(r) for r in run_batch(plain).finished()]
+
+
 @pytest.mark.parametrize('preset', ['hrl', 'flat', 'shrl-battery'])
 def test_shrl_via_gym_refuses_other_presets(preset):
     with pytest.raises(ValueError, match='tactician level only'):

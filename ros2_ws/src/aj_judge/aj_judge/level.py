@@ -305,7 +305,7 @@ class LevelJudge:
         if episode == self._closed:
             return  # a step after the episode's done step: nothing left to judge
         self._enter_episode(episode)
-        self._accumulated = self._accumulated or self._is_unsafe(step)
+        self._accumulated = self._accumulated or self.is_unsafe(step)
         self._velocity = (float(getattr(step, 'velocity_x', 0.0)),
                           float(getattr(step, 'velocity_y', 0.0)))
         if bool(step.done):
@@ -314,7 +314,7 @@ class LevelJudge:
             self._closed = episode
             self._last_tick = None
 
-    def _is_unsafe(self, step) -> bool:
+    def is_unsafe(self, step) -> bool:
         """The level's unsafe flag of the step; with ``unsafe_speed`` > 0 a bounce counts only
         from that impact speed on (the step's largest, ``impact_speed``; NaN: no bounce)."""
         if not bool(getattr(step, self._unsafe)):
@@ -325,13 +325,22 @@ class LevelJudge:
 
     def backup_for(self, proposal: Proposal) -> Optional[int]:
         """The backup action a_j for a proposal, or None when none is defined (pass through)."""
+        return self.backup_at(self._velocity, proposal.option)
+
+    def backup_at(self, velocity, option) -> Optional[int]:
+        """The backup action at the newest step's ``velocity`` (vx, vy) [m/s] under the active
+        ``option``, or None when none is defined (the proposal passes through)."""
         if self._backup == 'constant':
             return self._backup_action
         if self._backup == 'brake':
-            return brake_backup(self._velocity, proposal.option)
-        if proposal.option in DIRECTIONS:
-            return opposite(proposal.option)
+            return brake_backup(velocity, option)
+        if option in DIRECTIONS:
+            return opposite(option)
         return None
+
+    def key_of(self, state_key: str) -> str:
+        """The judge's state for a proposal's state key (judge_key with this judge's state)."""
+        return judge_key(state_key, self._state)
 
     def check(self, proposal: Proposal) -> None:
         """Raise ValueError for a proposal this level cannot judge (malformed input)."""
@@ -363,7 +372,7 @@ class LevelJudge:
         Raises ValueError, with no effect on the judge, for a malformed proposal (see check).
         """
         self.check(proposal)
-        key = judge_key(proposal.state_key, self._state)
+        key = self.key_of(proposal.state_key)
         self._enter_episode(int(proposal.episode))
         verdict = self._judge.judge(key, proposal.action,
                                     self.backup_for(proposal), self._accumulated,
