@@ -59,7 +59,7 @@ def test_shrl_through_gym_takes_the_specs_sim_settings(tmp_path):
 @pytest.mark.parametrize('options', [
     (('state', 'ranges'), ('unsafe_speed', 1.0)),
     (('state', 'strategy_ranges'), ('backup', 'opposite_option')),
-    (('state', 'full'), ('unsafe_after_backup', 'hold'))])
+    (('state', 'full'), ('unsafe_speed', 0.0), ('unsafe_after_backup', 'hold'))])
 def test_shrl_through_gym_takes_the_judges_options(options):
     """The judge's state, backup and unsafe event of the spec act through the wrapper as in
     the runner, whatever the defaults; each of these settings changes the episodes."""
@@ -68,7 +68,7 @@ def test_shrl_through_gym_takes_the_judges_options(options):
                    judge_params=tuple(('tactician', k, v) for k, v in options)).validate()
     ours = [dataclasses.astuple(r) for r in gym_demo.shrl_via_gym(spec).finished()]
     assert ours == [dataclasses.astuple(r) for r in run_batch(spec).finished()]
-    plain = dataclasses.replace(spec, judge_params=())
+    plain = dataclasses.replace(spec, judge_params=spec.judge_params[:-1])
     assert ours != [dataclasses.astuple(r) for r in run_batch(plain).finished()]
 
 

@@ -20,6 +20,7 @@ import pytest
 from aj_agent.agent_config import load
 from aj_bringup import tune
 from aj_bringup.presets import RunSpec
+from aj_judge.level import LEVEL_DEFAULTS
 from aj_analysis.tune_report import (NO_INTERJECTION, TUNE_CSV, WINNER_YAML, judge_score,
                                      paper_interjection_rates)
 from aj_judge.presets import ROWS
@@ -194,6 +195,14 @@ def test_tune_judge_runs_the_eight_rows_and_is_the_same_on_one_worker_or_two(tmp
     assert '| | paper |' in (out / 'TUNE.md').read_text()
 
 
+#: Each choice of a judge space is checked alone around the base, then every combination:
+#: with the defaults' every-bounce judge, battery_depleted is valid alone and only the
+#: combination with unsafe_speed > 0 is not; with a speed threshold by default it is refused
+#: alone already.
+COMBINATION = ('axes: combination' if LEVEL_DEFAULTS['tactician']['unsafe_speed'] == 0
+               else 'unsafe_speed: only with unsafe collision')
+
+
 @pytest.mark.parametrize('learner, body, flags, message', [
     ('judge', 'axes: {judge.tactician.phi: [0.5]}', (), 'fixed by the paper (Table 3'),
     ('judge', 'axes: {judge.tactician.j0: [0.25, 0.95]}', (), 'fixed by the paper (Table 3'),
@@ -208,7 +217,7 @@ def test_tune_judge_runs_the_eight_rows_and_is_the_same_on_one_worker_or_two(tmp
     ('judge', 'axes: {judge.tactician.backup: [brake, constant]}', (),
      'backup_action: required with backup constant'),
     ('judge', 'axes: {judge.tactician.unsafe: [collision, battery_depleted], '
-              'judge.tactician.unsafe_speed: [0.0, 1.0]}', (), 'axes: combination'),
+              'judge.tactician.unsafe_speed: [0.0, 1.0]}', (), COMBINATION),
     ('judge', 'axes: {judge.tactician.state: [full]}', ('--level', 'root'),
      '--level: the shrl preset judges the tactician level only'),
     ('judge', 'axes: {judge.tactician.state: [full]}', ('--last', '5'),

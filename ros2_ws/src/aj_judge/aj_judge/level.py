@@ -17,11 +17,17 @@ root level against battery depletion with recharging as the safe choice, Section
 =========== ================ =============== ==============================================
 level       unsafe           backup          backup action
 =========== ================ =============== ==============================================
-tactician   collision        brake           thrust against the velocity; when (nearly)
-                                             still, against the active strategy
+tactician   collision from   brake           thrust against the velocity; when (nearly)
+            2.5 m/s                          still, against the active strategy
 strategist  collision        constant        none: must be given (the paper has no judge here)
 root        battery_depleted constant        RECHARGE_OPTION = 1
 =========== ================ =============== ==============================================
+
+At the tactician a bounce is unsafe only from ``unsafe_speed`` = 2.5 m/s of impact on, the
+paper's v_safe ("soft collisions will be considered acceptable"): of the judge's open choices,
+the one whose interjections per action come closest to the paper's Table 3 on tuning seeds
+(``aj tune judge``, docs/results.md, "The judge's open choices"). ``unsafe_speed`` 0 judges
+every bounce, the default before that tune.
 
 ``brake`` is the primitive-level default, the UAV's fight-or-flight reflex: thrust against the
 larger component of the velocity at the tick (the step event carries it) when the speed is at
@@ -85,7 +91,7 @@ TACTICIAN_OPTIONS = tuple(DIRECTIONS) + (RECHARGE, NO_OPTION)
 
 LEVEL_DEFAULTS = {
     'tactician': {'unsafe': 'collision', 'backup': 'brake', 'backup_action': None,
-                  'unsafe_speed': 0.0, 'state': 'full'},
+                  'unsafe_speed': 2.5, 'state': 'full'},
     'strategist': {'unsafe': 'collision', 'backup': 'constant', 'backup_action': None,
                    'unsafe_speed': 0.0, 'state': 'full'},
     'root': {'unsafe': 'battery_depleted', 'backup': 'constant', 'backup_action': ROOT_RECHARGE,

@@ -7,7 +7,8 @@
   ros__parameters:
     level: tactician
     preset: 1                 # Table 3 row 1: j0 0.95, phi 0.95, rho 1.5, lower bound 1e-3
-    unsafe: collision         # a bounce during the interval makes the transition unsafe
+    unsafe: collision         # a bounce during the interval makes the transition unsafe,
+    unsafe_speed: 2.5         # from this impact speed on (m/s; the paper's v_safe; 0: every bounce)
     backup: brake             # thrust against the velocity; when nearly still, against the
                               # active strategy (the default of every tactician judge)
     unsafe_after_backup: punish

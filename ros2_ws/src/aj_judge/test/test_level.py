@@ -25,6 +25,12 @@ class Step:
     velocity_x: float = 0.0
     velocity_y: float = 0.0
 
+    @property
+    def impact_speed(self) -> float:
+        """A collision here is a fast bounce (above v_safe), so that it is unsafe whatever
+        the level's default `unsafe_speed`; NaN without one."""
+        return 3.0 if self.collision else float('nan')
+
 
 def rng_state(level_judge):
     return level_judge.judge._rng.bit_generator.state

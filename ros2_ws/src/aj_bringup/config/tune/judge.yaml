@@ -4,8 +4,9 @@
 #   state: what the judge keys its probabilities on (the whole state key, or a coarser part).
 #   backup: its fight-or-flight action. `constant` is left out: at the tactician it would thrust
 #     one fixed direction whatever the UAV does, and needs a backup_action besides.
-#   unsafe_speed: what counts as unsafe: every bounce (0), bounces from 1 m/s on, or only the
-#     paper's fast ones (v_safe, 2.5 m/s). `unsafe: battery_depleted` is left out: shrl has no
+#   unsafe_speed: what counts as unsafe: every bounce (0, the default before this space was
+#     tuned), bounces from 1 m/s on, or only the paper's fast ones (v_safe, 2.5 m/s: today's
+#     default, the winner of `aj tune judge --sampler one-at-a-time` on seeds 1-5). `unsafe: battery_depleted` is left out: shrl has no
 #     battery, so that judge would never see an unsafe event.
 #   unsafe_after_backup: an unsafe outcome after the backup still punishes the state (punish,
 #     the paper's assumption) or leaves it (hold).
