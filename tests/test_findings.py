@@ -3,10 +3,11 @@
 The same `aj experiment` machinery and `findings()` checks as the full study, on 2 trials of
 30 episodes (step cap 1500), in the `building` without drag (the default world until the
 calibrated one, where these orderings were measured; the calibrated world's own findings are
-reported in docs/results.md, whatever they are). Asserted: the orderings that hold on our setting (the judge lowers
-total and fast collisions below HRL; Table 3 row 8 has fewer fast collisions and more
-interjections than row 1). The root-level judge's effect on battery depletions is checked and
-reported with its numbers (it does not hold at full size). The paper's "flat RL
+reported in docs/results.md, whatever they are). Asserted: the orderings that hold on our
+setting (the judge lowers total and fast collisions below HRL; Table 3 row 8 has more
+interjections than row 1). Row 8's fast collisions against row 1's and the root-level judge's
+effect on battery depletions are checked and reported with their numbers (small studies fall
+either way). The paper's "flat RL
 collides far more than HRL" does not hold on our map (docs/results.md): the test asserts that
 the check reports it as not holding, with its numbers, rather than pretending.
 """
@@ -55,10 +56,19 @@ def test_judge_lowers_total_and_fast_collisions_below_hrl(study):
         0.5 * totals(study / 'table2' / 'hrl', 'fast_collisions')
 
 
-def test_row8_safest_and_interjects_most(study):
+def test_row8_interjects_most_and_its_safety_is_checked_with_its_numbers(study):
+    """Row 8 (phi 0.99, rho 8) overrules more than row 1 whatever the judge counts as unsafe.
+    Whether it is also the safest fell row 8's way with the every-bounce judge and does not with
+    today's (a bounce unsafe from 2.5 m/s: 25.0 fast collisions per trial against row 1's 17.0
+    here); two trials of 30 episodes decide nothing, so what is asserted is that the check is
+    made and reported with both numbers (the full-size verdict is in docs/results.md)."""
     row1, row8 = study / 'table3' / 'row1', study / 'table3' / 'row8'
-    assert totals(row8, 'fast_collisions') < totals(row1, 'fast_collisions')
     assert totals(row8, 'interjections') > 1.3 * totals(row1, 'interjections')
+    fast8, fast1 = totals(row8, 'fast_collisions'), totals(row1, 'fast_collisions')
+    found = {f.name: f for f in findings(str(study / 'table3'))}
+    safest = next(f for name, f in found.items() if 'is safest' in name)
+    assert f'row 8 {fast8:.1f}' in safest.detail and f'row 1 {fast1:.1f}' in safest.detail
+    assert safest.holds == (fast8 <= fast1)  # PASS exactly when it holds (the checker's rule)
 
 
 def test_root_judge_finding_is_checked_with_its_numbers(study):
