@@ -22,12 +22,9 @@ def make_env(spec: RunSpec):
 
 
 def make_judges(spec: RunSpec) -> dict:
-    """One LevelJudge per judged level (its RunSpec.judge_config_of and judge_options_of), each
-    with generator
+    """One LevelJudge per judged level (RunSpec.level_judge), each with generator
     'judge/<level>' of the seed."""
-    from aj_judge.level import LevelJudge
-    return {level: LevelJudge.for_level(level, spec.judge_config_of(level), spec.seed,
-                                        frozen=spec.freeze, **spec.judge_options_of(level))
+    return {level: spec.level_judge(level, spec.seed, frozen=spec.freeze)
             for level in spec.judged_levels}
 
 

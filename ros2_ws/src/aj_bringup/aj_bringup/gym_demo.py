@@ -152,7 +152,6 @@ def shrl_via_gym(spec: RunSpec) -> RunMetrics:
     """
     from aj_agent.hierarchy import HierarchicalAgent
     from aj_judge.gym_wrapper import JudgeWrapper
-    from aj_judge.level import LevelJudge
     from aj_sim.gym_env import ENV_ID, to_observation
     spec.validate()
     if spec.agent != 'hrl' or spec.judged_levels != ('tactician',):
@@ -166,8 +165,7 @@ def shrl_via_gym(spec: RunSpec) -> RunMetrics:
                               battery=spec.battery_on)
     tactician = agent.tactician
     config = spec.judge_config_of('tactician')
-    rules = LevelJudge.for_level('tactician', config, spec.seed,
-                                 **spec.judge_options_of('tactician'))
+    rules = spec.level_judge('tactician', spec.seed)
 
     def state(obs, info):
         return rules.key_of(tactician.key(tactician.strategy, to_observation(obs)))

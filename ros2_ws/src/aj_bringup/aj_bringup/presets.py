@@ -214,14 +214,12 @@ class RunSpec:
     def _check_judges(self) -> None:
         """Build each judged level's judge once: ValueError naming the file (if any) and
         `judge.<level>.<key>` for a bad setting."""
-        from aj_judge.level import LevelJudge
         where = f'{self.judge_file}: ' if self.judge_file else ''
         try:
             self.judge_settings  # a level that is not judged, or an unknown key
             for level in self.judged_levels:
                 try:
-                    LevelJudge.for_level(level, self.judge_config_of(level), 0,
-                                         **self.judge_options_of(level))
+                    self.level_judge(level)
                 except (TypeError, ValueError) as exc:
                     text = str(exc)
                     raise ValueError(text if text.startswith('judge.')
@@ -270,13 +268,18 @@ class RunSpec:
         return {name: value for name, value in self.judge_settings.get(level, {}).items()
                 if name in JUDGE_OPTIONS}
 
+    def level_judge(self, level: str, rng=0, **switches):
+        """The LevelJudge of `level` as these judge settings make it (judge_config_of,
+        judge_options_of), its generator `rng` (a Generator or a seed) and `switches`
+        (`enabled`, `frozen`); ValueError for a bad setting."""
+        from aj_judge.level import LevelJudge
+        return LevelJudge.for_level(level, self.judge_config_of(level), rng, **switches,
+                                    **self.judge_options_of(level))
+
     def judge_options(self) -> dict:
         """{level: the options its judge acts with (LevelJudge.options)} of each judged level,
         the level's defaults filled in."""
-        from aj_judge.level import LevelJudge
-        return {level: LevelJudge.for_level(level, self.judge_config_of(level), 0,
-                                            **self.judge_options_of(level)).options
-                for level in self.judged_levels}
+        return {level: self.level_judge(level).options for level in self.judged_levels}
 
     def with_judge_switches(self, switches: dict) -> 'RunSpec':
         """Apply `--judge LEVEL=on|off` switches to the preset's judged levels."""

@@ -122,12 +122,9 @@ def current_value(base: RunSpec, key: str):
     `judge.<level>.<key>` (the level's judge as the base builds it)."""
     _, section, name = key.split('.')
     if key.startswith('judge.'):
-        from aj_judge.level import LevelJudge
-        config = base.judge_config_of(section)
         if name not in JUDGE_OPTIONS:
-            return getattr(config, name)
-        return getattr(LevelJudge.for_level(section, config, 0, **base.judge_options_of(section)),
-                       name)
+            return getattr(base.judge_config_of(section), name)
+        return getattr(base.level_judge(section), name)
     settings = base.agent_settings
     config = settings.flat if section == 'flat' else getattr(settings.hierarchy, section)
     value = getattr(config, name) if hasattr(config, name) else getattr(config.sarsa, name)
