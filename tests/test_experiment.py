@@ -157,6 +157,28 @@ def test_the_setting_section_is_written_from_what_the_experiment_ran_with(tmp_pa
     assert 'restitution 0.3' in hall and 'Table 3 row 8 (j0' in hall
 
 
+def test_the_setting_section_names_the_judges_options_the_trials_ran_with(tmp_path):
+    """REPORT.md says what counted as unsafe and what the backup was, from the trials' run.json,
+    so a report of a run with other judge options (or an older default) does not describe
+    today's."""
+    base, other = tmp_path / 'base', tmp_path / 'other'
+    small = dict(episodes=1, trials=1, seed=5, max_steps=60, workers=1, quiet=True)
+    assert run_experiment('shrl', out=str(base), **small) == 0
+    config = tmp_path / 'judge.yaml'
+    config.write_text('tactician: {unsafe_speed: 0.0, backup: opposite_option, state: ranges}\n')
+    assert run_experiment('shrl', out=str(other), judge_config=str(config), **small) == 0
+    text = (base / 'REPORT.md').read_text()
+    assert ('tactician judge keyed on the proposal\'s full state (strategy, range bins, velocity '
+            'bins), unsafe: a bounce at an impact speed of 2.5 m/s or more, backup: brake') \
+        in text.lower(), text
+    assert 'punishes the state even when the backup was executed' in text
+    text = (other / 'REPORT.md').read_text()
+    assert ('tactician judge keyed on the range bins alone, unsafe: every bounce, backup: '
+            'thrust against the active strategy') in text.lower(), text
+    from aj_analysis.reporting import judges_ran
+    assert judges_ran(str(tmp_path / 'nothing')) == {}
+
+
 def test_the_setting_section_gives_the_experiment_s_own_random_agent_figures(tmp_path):
     from aj_analysis.reporting import random_agent_figures
     out = tmp_path / 'exp'

@@ -7,6 +7,7 @@ A bag is first turned into a run folder by feeding its step events and verdicts 
 import json
 import os
 import sys
+from pathlib import Path
 
 from aj_analysis.metrics import RunMetrics, level_name
 from aj_analysis.paper import STUDIES
@@ -121,7 +122,8 @@ def report_experiment(exp_dir: str, target: str | None = None, stream=None,
         with open(os.path.join(exp_dir, 'experiment.json')) as f:
             target = json.load(f)['target']
     paths = []
-    notes = (setting_notes(_experiment_meta(exp_dir), random_agent_figures(exp_dir))
+    notes = (setting_notes(_experiment_meta(exp_dir), random_agent_figures(exp_dir),
+                           judges_ran(exp_dir))
              + experiment_settings(exp_dir))
     if target == 'all':
         for study in ('table2', 'table3', 'battery'):
@@ -201,12 +203,86 @@ def random_agent_figures(exp_dir: str) -> str:
             f'{c.mean:.4f} ± {c.half_width:.4f} collisions per action.')
 
 
-def setting_notes(meta: dict | None = None, random_figures: str = '') -> str:
+def judges_ran(exp_dir: str) -> dict:
+    """What the judges of an experiment's trials acted with, from their run.json: judged level
+    -> its distinct option sets (``judge_options``), and ``'after_backup'`` -> the distinct
+    ``unsafe_after_backup`` values. Trials older than ``judge_options`` add nothing."""
+    found = {}
+
+    def add(key, value):
+        if value not in found.setdefault(key, []):
+            found[key].append(value)
+    for path in sorted(Path(exp_dir).glob('**/trial_*/run.json')):
+        try:
+            meta = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        options = meta.get('judge_options') if isinstance(meta, dict) else None
+        if not isinstance(options, dict) or not options:
+            continue
+        for level, opts in options.items():
+            add(level, opts)
+        if isinstance(meta.get('judge'), dict):
+            add('after_backup', meta['judge'].get('unsafe_after_backup', 'punish'))
+    return found
+
+
+_JUDGE_STATES = {
+    'full': "the proposal's full state", 'ranges': 'the range bins alone',
+    'ranges_velocity': 'the range and velocity bins',
+    'strategy_ranges': 'the strategy and the range bins'}
+
+
+def _judge_options_text(level: str, opts: dict) -> str:
+    """One judged level's options (run.json's judge_options) in words."""
+    if opts.get('unsafe') == 'battery_depleted':
+        unsafe = 'a battery depletion'
+    elif float(opts.get('unsafe_speed') or 0.0) > 0.0:
+        unsafe = f"a bounce at an impact speed of {float(opts['unsafe_speed']):g} m/s or more"
+    else:
+        unsafe = 'every bounce'
+    backup = opts.get('backup')
+    if backup == 'brake':
+        backup = ("brake, i.e. thrust against the velocity's larger component (against the "
+                  "strategy when nearly still)")
+    elif backup == 'opposite_option':
+        backup = 'thrust against the active strategy'
+    elif level == 'root' and opts.get('backup_action') == 1:
+        backup = 'recharge'
+    else:
+        backup = f"the constant action {opts.get('backup_action')}"
+    state = _JUDGE_STATES.get(opts.get('state'), str(opts.get('state')))
+    if level == 'tactician' and opts.get('state') == 'full':
+        state += ' (strategy, range bins, velocity bins)'
+    return f'{level} judge keyed on {state}, unsafe: {unsafe}, backup: {backup}'
+
+
+def _judges_text(judges: dict) -> str:
+    """The judges' options and what an unsafe outcome after the backup does, in words."""
+    levels = [level for level in judges if level != 'after_backup']
+    if not levels:
+        return ("The trials do not name their judges' options (no judged trial, or made by "
+                "a version older than run.json's judge_options).")
+    parts = []
+    for level in levels:
+        texts = [_judge_options_text(level, opts) for opts in judges[level]]
+        parts.append(texts[0] if len(texts) == 1 else
+                     f'{level} judge, differing between trials: ' + '; '.join(texts))
+    after = {'punish': 'an unsafe outcome punishes the state even when the backup was '
+                       "executed (the paper's assumption)",
+             'hold': 'an unsafe outcome after the backup leaves the state as it was'}
+    parts += [after.get(v, f'unsafe_after_backup {v}') for v in judges.get('after_backup', [])]
+    return '; '.join(parts) + '.'
+
+
+def setting_notes(meta: dict | None = None, random_figures: str = '',
+                  judges: dict | None = None) -> str:
     """How our setting differs from the paper's (REPORT.md's section on it), written from the
     values the experiment ran with: its world and that world's physics, the env's and the
     learners' settings (experiment.json's learner_settings; today's defaults for an older
-    experiment), the judge's Table 3 row. `meta`: experiment.json (None: defaults);
-    `random_figures`: the world's random-agent figures (random_agent_figures), if measured."""
+    experiment), the judge's Table 3 row and its options. `meta`: experiment.json (None:
+    defaults); `random_figures`: the world's random-agent figures (random_agent_figures), if
+    measured; `judges`: what the trials' judges acted with (judges_ran; None: not told)."""
     from aj_agent.configs import FlatConfig, RootConfig, StrategistConfig, TacticianConfig
     from aj_judge.presets import preset
     from aj_sim.config import SimConfig
@@ -235,6 +311,8 @@ def setting_notes(meta: dict | None = None, random_figures: str = '') -> str:
     physics = dict(world.physics)
     carried = (' (the world file\'s own physics: ' + ', '.join(
         f'{k} {v:g}' for k, v in sorted(physics.items())) + ')') if physics else ''
+    judges_text = '' if judges is None else _judges_text(judges)
+    judges_text = judges_text[:1].upper() + judges_text[1:]
     return f"""Our setting follows the paper's Table 1 (mass {sim.mass:g} kg, force {sim.force:g} N, v_max \
 {sim.v_max:g} m/s, v_safe {sim.v_safe:g} m/s, T_i {sim.command_interval:g} s, epsilon 0.05) and \
 Section IV (rewards -1 / -10 / 0, four range sensors at resolution 3, velocity in x and y, four \
@@ -267,11 +345,8 @@ m and its last {strat.history} strateg{'y' if strat.history == 1 else 'ies'}; ro
 {sarsa(root.sarsa)}. How they were chosen: docs/learning.md. Settings other than these \
 are listed under "Agent settings" when the experiment was run with `--agent-config`.
 - **Judge.** Baseline Table 3 row {int(meta.get('judge_row') or 1)} (j0 {judge.j0:g}, phi {judge.phi:g}, rho \
-{judge.rho:g}, lower bound {judge.lower_bound:g}; Table 1's phi 0.9 disagrees with the text), \
-keyed on the tactician's proposal state. Primitive-level backup: brake, i.e. thrust against \
-the velocity's larger component (against the strategy when nearly still); root-level backup: \
-recharge. An unsafe outcome punishes the state even when the backup was executed (the paper's \
-assumption).
+{judge.rho:g}, lower bound {judge.lower_bound:g}; Table 1's phi 0.9 disagrees with the text). \
+{judges_text}
 - **Statistics.** Our intervals are 95 % Student-t intervals over trials; the paper reports \
 plain averages over 3 trials.
 """
