@@ -174,16 +174,24 @@ def test_a_plain_actor_in_front_of_our_judge_is_overruled_and_the_env_executes_i
     env = NodeProcess(ENV_EXE, tmp_path / 'env.log',
                       env_params(mode='lockstep', sensor_rate=1.0, start_subscribers=2,
                                  max_steps=12))
+    # A tick's verdict and the step that executed it come on two topics, in either order: wait
+    # for six ticks that have both, rather than for a number of steps (under load the last
+    # verdicts may still be on their way when the steps are in).
+    def executed():
+        return {(s.episode, s.tick - 1): s.command for s in steps if s.tick > 0}
+
+    def checked():
+        ticks = {(v.episode, v.tick) for v in verdicts}
+        return [t for t in executed() if t in ticks]
     try:
-        assert probe.spin_until(lambda: len(steps) >= 8, 40, [env, judge]), (
+        assert probe.spin_until(lambda: len(checked()) >= 6, 40, [env, judge]), (
             f'{len(steps)} steps, {len(verdicts)} verdicts\n' + env.log()[-2000:]
             + judge.log()[-2000:])
     finally:
         env_log, judge_log = env.stop(), judge.stop()
         probe.close()
-    by_tick = {v.tick: v for v in verdicts}
-    executed = {s.tick - 1: s.command for s in steps if s.tick > 0}
-    checked = [t for t in executed if t in by_tick]
+    by_tick = {(v.episode, v.tick): v for v in verdicts}
+    executed, checked = executed(), checked()
     assert len(checked) >= 6, (executed, by_tick)
     for tick in checked:
         v = by_tick[tick]
