@@ -235,6 +235,7 @@ _JUDGE_STATES = {
 
 def _judge_options_text(level: str, opts: dict) -> str:
     """One judged level's options (run.json's judge_options) in words."""
+    from aj_judge.level import ROOT_RECHARGE
     if opts.get('unsafe') == 'battery_depleted':
         unsafe = 'a battery depletion'
     elif float(opts.get('unsafe_speed') or 0.0) > 0.0:
@@ -247,7 +248,7 @@ def _judge_options_text(level: str, opts: dict) -> str:
                   "strategy when nearly still)")
     elif backup == 'opposite_option':
         backup = 'thrust against the active strategy'
-    elif level == 'root' and opts.get('backup_action') == 1:
+    elif level == 'root' and opts.get('backup_action') == ROOT_RECHARGE:
         backup = 'recharge'
     else:
         backup = f"the constant action {opts.get('backup_action')}"
@@ -258,7 +259,8 @@ def _judge_options_text(level: str, opts: dict) -> str:
 
 
 def _judges_text(judges: dict) -> str:
-    """The judges' options and what an unsafe outcome after the backup does, in words."""
+    """The judges' options and what an unsafe outcome after the backup does, in words (one
+    sentence or more, capitalised)."""
     levels = [level for level in judges if level != 'after_backup']
     if not levels:
         return ("The trials do not name their judges' options (no judged trial, or made by "
@@ -272,7 +274,8 @@ def _judges_text(judges: dict) -> str:
                        "executed (the paper's assumption)",
              'hold': 'an unsafe outcome after the backup leaves the state as it was'}
     parts += [after.get(v, f'unsafe_after_backup {v}') for v in judges.get('after_backup', [])]
-    return '; '.join(parts) + '.'
+    text = '; '.join(parts) + '.'
+    return text[:1].upper() + text[1:]
 
 
 def setting_notes(meta: dict | None = None, random_figures: str = '',
@@ -312,7 +315,6 @@ def setting_notes(meta: dict | None = None, random_figures: str = '',
     carried = (' (the world file\'s own physics: ' + ', '.join(
         f'{k} {v:g}' for k, v in sorted(physics.items())) + ')') if physics else ''
     judges_text = '' if judges is None else _judges_text(judges)
-    judges_text = judges_text[:1].upper() + judges_text[1:]
     return f"""Our setting follows the paper's Table 1 (mass {sim.mass:g} kg, force {sim.force:g} N, v_max \
 {sim.v_max:g} m/s, v_safe {sim.v_safe:g} m/s, T_i {sim.command_interval:g} s, epsilon 0.05) and \
 Section IV (rewards -1 / -10 / 0, four range sensors at resolution 3, velocity in x and y, four \
