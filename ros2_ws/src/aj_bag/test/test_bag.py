@@ -217,7 +217,9 @@ def test_flush_every_n_messages(tmp_path):
 
 
 def test_flush_after_period(tmp_path):
-    writer = BagWriter(tmp_path / 'b', flush_messages=10 ** 6, flush_period=0.2)
+    # A period far longer than any stall of a loaded machine, and explicit poll times: the
+    # test does not depend on how fast the writes run.
+    writer = BagWriter(tmp_path / 'b', flush_messages=10 ** 6, flush_period=60.0)
     f = Factory(writer.library)
     writer.add_topic('/aj/step', STEP)
     for k in range(5):
@@ -225,7 +227,7 @@ def test_flush_after_period(tmp_path):
     now = __import__('time').monotonic()
     assert not writer.poll(now)  # younger than the period: still pending
     kill_copy(tmp_path / 'b', tmp_path / 'early')
-    assert writer.poll(now + 0.25)
+    assert writer.poll(now + 60.5)
     kill_copy(tmp_path / 'b', tmp_path / 'late')
     writer.close()
     assert ajbag.reindex(tmp_path / 'early').message_count == 0
