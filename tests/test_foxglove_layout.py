@@ -79,7 +79,9 @@ def test_every_layout_topic_is_in_a_recorded_run(tmp_path, ros_domain):
     assert {'/aj/world', '/aj/odom', '/aj/scan', '/aj/velocity', '/aj/battery',
             '/aj/tactician/verdict'} <= set(wanted)
 
-    run = aj('run', 'shrl', '--episodes', '1', '--max-steps', '50', '--seed', '3',
+    # 300 steps, not fewer: the recorder subscribes each topic as it discovers it, and on a
+    # loaded machine /tf's subscription can match only after a 50-step run has ended.
+    run = aj('run', 'shrl', '--episodes', '1', '--max-steps', '300', '--seed', '3',
              '--out', tmp_path / 'run', timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
     bag = tmp_path / 'run' / 'bag'
