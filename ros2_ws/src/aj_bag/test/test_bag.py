@@ -9,6 +9,7 @@ import json
 import math
 import os
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -224,7 +225,7 @@ def test_flush_after_period(tmp_path):
     writer.add_topic('/aj/step', STEP)
     for k in range(5):
         writer.write('/aj/step', k, f.step(k))
-    now = __import__('time').monotonic()
+    now = time.monotonic()
     assert not writer.poll(now)  # younger than the period: still pending
     kill_copy(tmp_path / 'b', tmp_path / 'early')
     assert writer.poll(now + 60.5)
