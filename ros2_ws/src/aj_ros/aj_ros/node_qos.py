@@ -74,6 +74,16 @@ def matches(requested: QoSProfile, offered: QoSProfile) -> bool:
     return True
 
 
+def unmatched_readers(node, publisher, profile: QoSProfile) -> int:
+    """How many subscriptions that `node`'s graph knows on `publisher`'s topic, and that can
+    receive `profile`, have not matched `publisher` yet (0: all of them get what it publishes
+    from now on). Graph entries against matched endpoints: a volatile publisher loses to a
+    known reader whatever it publishes before the two have matched."""
+    known = sum(1 for info in node.get_subscriptions_info_by_topic(publisher.topic_name)
+                if matches(info.qos_profile, profile))
+    return max(0, known - publisher.get_subscription_count())
+
+
 def describe(profile: QoSProfile) -> str:
     """'reliable, transient local' and the like."""
     return (f'{profile.reliability.name.lower().replace("_", " ")}, '

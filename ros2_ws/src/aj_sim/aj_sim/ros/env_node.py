@@ -24,7 +24,9 @@ Modes (docs/ARCHITECTURE.md, "Time"):
   sensor period on and is held until a newer one arrives; the node never waits.
 Before the first episode the node waits (up to `start_timeout`) until its `step` publisher has
 matched `start_subscribers` subscriptions and, if that is > 0, its `cmd` subscription one
-publisher (matched endpoints, not graph entries), then publishes the world markers again.
+publisher (matched endpoints, not graph entries), and until each volatile publisher (the sensors,
+/tf, /clock) has matched every compatible subscription its graph knows on the topic; then it
+publishes the world markers again.
 After `episodes` episodes (0 = unlimited) it stops stepping and says so; it keeps serving the
 latched world.
 
@@ -37,6 +39,7 @@ import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 
 from aj_msgs.msg import EpisodeSummary, PrimitiveCommand, StepEvent
 from geometry_msgs.msg import TwistStamped, Vector3Stamped
@@ -177,8 +180,13 @@ class EnvNode(Node):
         self._retry_after = min(s.lockstep_retry, s.lockstep_timeout)
         self._start_wall = time.monotonic()
 
+        self._volatile = []   # (publisher, profile): what they publish is not replayed
+
         def pub(kind, topic, profile):
-            return qos.publisher(self, kind, topic, profile)
+            publisher = qos.publisher(self, kind, topic, profile)
+            if profile.durability != DurabilityPolicy.TRANSIENT_LOCAL:
+                self._volatile.append((publisher, profile))
+            return publisher
         self._pub_scan = pub(LaserScan, 'scan', qos.SENSOR_PUB)
         self._pub_velocity = pub(TwistStamped, 'velocity', qos.SENSOR_PUB)
         self._pub_battery = pub(BatteryState, 'battery', qos.SENSOR_PUB)
@@ -212,14 +220,20 @@ class EnvNode(Node):
         # every matched subscriber (reliable), volatile ones included.
         subs = self._pub_step.get_subscription_count()
         pubs = self._sub_cmd.get_publisher_count()
-        ready = subs >= s.start_subscribers and (s.start_subscribers == 0 or pubs >= 1)
+        # A reader the graph knows on a sensor topic (the recorder, a viewer on /tf) gets
+        # tick 0 only if it has matched: those publishers are volatile.
+        late = [p.topic_name for p, profile in self._volatile
+                if qos.unmatched_readers(self, p, profile)]
+        ready = (subs >= s.start_subscribers and (s.start_subscribers == 0 or pubs >= 1)
+                 and not late)
         waited = time.monotonic() - self._start_wall
         if not ready and waited < s.start_timeout:
             return
         if not ready:
             self.get_logger().warning(
                 f'starting without all peers after {waited:.1f} s: {subs}/{s.start_subscribers}'
-                f' step subscribers, {pubs} cmd publishers')
+                f' step subscribers, {pubs} cmd publishers'
+                + (f', readers not matched yet on {", ".join(late)}' if late else ''))
         self._start_timer.cancel()
         self.destroy_timer(self._start_timer)
         # Again for the volatile readers that matched since the constructor.
