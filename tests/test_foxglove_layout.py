@@ -16,6 +16,8 @@ import pytest
 from graphkit import aj
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The env's volatile topics, each published with every odom message (aj_sim.ros.env_node).
+VOLATILE = ('/aj/scan', '/aj/velocity', '/aj/battery', '/aj/recharge', '/tf', '/clock')
 LAYOUT = ROOT / 'ros2_ws' / 'src' / 'aj_bringup' / 'config' / 'foxglove' / 'aj_layout.json'
 INSTALLED = (ROOT / 'ros2_ws' / 'install' / 'aj_bringup' / 'share' / 'aj_bringup' / 'config'
              / 'foxglove' / 'aj_layout.json')
@@ -79,15 +81,18 @@ def test_every_layout_topic_is_in_a_recorded_run(tmp_path, ros_domain):
     assert {'/aj/world', '/aj/odom', '/aj/scan', '/aj/velocity', '/aj/battery',
             '/aj/tactician/verdict'} <= set(wanted)
 
-    # 300 steps, not fewer: the recorder subscribes each topic as it discovers it, and on a
-    # loaded machine /tf's subscription can match only after a 50-step run has ended.
-    run = aj('run', 'shrl', '--episodes', '1', '--max-steps', '300', '--seed', '3',
+    run = aj('run', 'shrl', '--episodes', '1', '--max-steps', '50', '--seed', '3',
              '--out', tmp_path / 'run', timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
     bag = tmp_path / 'run' / 'bag'
     topics = bag_info(bag).topics
     missing = sorted(t for t in wanted if t not in topics or topics[t].count == 0)
     assert not missing, f'layout topics not in the bag: {missing} (bag has {sorted(topics)})'
+    # The env publishes its volatile topics with each odom (transient local: the recorder gets
+    # its history however late it matched), and waits for its known readers before tick 0:
+    # so the bag holds every one of them, from the first tick on.
+    counts = {t: topics[t].count if t in topics else 0 for t in VOLATILE}
+    assert counts == dict.fromkeys(VOLATILE, topics['/aj/odom'].count), counts
 
     first = {}
     for msg in read_bag(bag, topics=wanted):
@@ -116,6 +121,6 @@ def test_every_layout_topic_is_in_a_recorded_run(tmp_path, ros_domain):
                 assert (t.transform.rotation.w, t.transform.translation.z) == (1.0, 0.0)
                 transforms.setdefault((t.header.stamp.sec, t.header.stamp.nanosec), []).append(
                     (t.transform.translation.x, t.transform.translation.y))
-    assert len(transforms) > 10
-    for stamp, positions in transforms.items():  # keep-last writer: a subset, never another
-        assert set(positions) <= set(poses.get(stamp, ())), stamp
+    assert transforms.keys() == poses.keys()
+    for stamp, positions in transforms.items():
+        assert sorted(positions) == sorted(poses[stamp]), stamp

@@ -3,7 +3,8 @@
 Topics are discovered while the run goes (every `discovery_period` s of wall time): all topics
 under `namespace` (default: the node's namespace, or /aj when it runs in /), plus /clock and
 /tf, plus /rosout when `rosout` is true; `topics` restricts the set (relative names resolve against
-`namespace`). Subscriptions take raw CDR bytes and match the publishers' QoS (aj_bag.ros.qos:
+`namespace`); in each sweep the volatile topics are subscribed before the transient local ones,
+which replay what they published before the match. Subscriptions take raw CDR bytes and match the publishers' QoS (aj_bag.ros.qos:
 reliable / transient local only where every publisher offers it; a publisher that joins later
 with weaker QoS makes the recorder resubscribe).
 
@@ -40,6 +41,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from aj_bag.ros import qos as aj_qos
@@ -182,14 +184,22 @@ class Recorder(Node):
         """Subscribe every new wanted topic that has a publisher; fix QoS mismatches."""
         self._check_clock()
         me = (self.get_name(), self.get_namespace())
+        found = []
         for name, _ in self.get_topic_names_and_types():
             wanted = self._selected(name) or (self._sim and name == CLOCK_TOPIC)
             if not wanted or name in self._skipped:
                 continue
             infos = [i for i in self.get_publishers_info_by_topic(name)
                      if (i.node_name, i.node_namespace) != me]
-            if not infos:
-                continue
+            if infos:
+                found.append((name, infos))
+        # Volatile topics first: what they publish before we match is lost, while a transient
+        # local one replays its history. The env starts once its (transient local) `step` has
+        # matched its readers, and by then it knows our volatile subscriptions and waits for
+        # them to match too (aj_sim.ros.env_node).
+        latched = DurabilityPolicy.TRANSIENT_LOCAL
+        found.sort(key=lambda item: all(i.qos_profile.durability == latched for i in item[1]))
+        for name, infos in found:
             offered = [i.qos_profile for i in infos]
             if name in self._subs:
                 _, requested = self._subs[name]
