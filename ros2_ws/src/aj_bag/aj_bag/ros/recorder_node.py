@@ -4,9 +4,9 @@ Topics are discovered while the run goes (every `discovery_period` s of wall tim
 under `namespace` (default: the node's namespace, or /aj when it runs in /), plus /clock and
 /tf, plus /rosout when `rosout` is true; `topics` restricts the set (relative names resolve against
 `namespace`); in each sweep the volatile topics are subscribed before the transient local ones,
-which replay what they published before the match. Subscriptions take raw CDR bytes and match the publishers' QoS (aj_bag.ros.qos:
-reliable / transient local only where every publisher offers it; a publisher that joins later
-with weaker QoS makes the recorder resubscribe).
+which replay what they published before the match. Subscriptions take raw CDR bytes and match
+the publishers' QoS (aj_bag.ros.qos: reliable / transient local only where every publisher
+offers it; a publisher that joins later with weaker QoS makes the recorder resubscribe).
 
 Record time (the MCAP log time) follows `time_source`:
 - `sim` (default): the newest /clock value received (the env node is the clock), i.e. the sim
