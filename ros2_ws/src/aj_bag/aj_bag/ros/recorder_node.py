@@ -193,12 +193,12 @@ class Recorder(Node):
                      if (i.node_name, i.node_namespace) != me]
             if infos:
                 found.append((name, infos))
-        # Volatile topics first: what they publish before we match is lost, while a transient
-        # local one replays its history. The env starts once its (transient local) `step` has
-        # matched its readers, and by then it knows our volatile subscriptions and waits for
-        # them to match too (aj_sim.ros.env_node).
-        latched = DurabilityPolicy.TRANSIENT_LOCAL
-        found.sort(key=lambda item: all(i.qos_profile.durability == latched for i in item[1]))
+        # Volatile topics first: what they publish before we match is lost, while a topic we
+        # record transient local replays its history. The env starts once its (transient
+        # local) `step` has matched its readers, and by then it knows our volatile
+        # subscriptions and waits for them to match too (aj_sim.ros.env_node).
+        found.sort(key=lambda item: aj_qos.subscription_for(
+            [i.qos_profile for i in item[1]]).durability == DurabilityPolicy.TRANSIENT_LOCAL)
         for name, infos in found:
             offered = [i.qos_profile for i in infos]
             if name in self._subs:
