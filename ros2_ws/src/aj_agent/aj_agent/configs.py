@@ -17,6 +17,9 @@ from aj_agent.sarsa import SarsaConfig
 
 #: State frames of the tactician's tables (TacticianConfig.frame).
 FRAMES = ('world', 'strategy')
+#: What a direction strategy's last update bootstraps on when it ends at its subgoal or its
+#: step cap (TacticianConfig.end_value).
+END_VALUES = ('none', 'strategist')
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,11 @@ class TacticianConfig:
     #: Pseudo-reward added per bounce of a tick to the tactician's own learning signal; <= 0
     #: (0: the env's -10 only; the strategist and the reported return never see it) [-].
     bounce_penalty: float = 0.0
+    #: What the last update of a direction strategy that ends at its subgoal or its step cap
+    #: bootstraps on: 'none' (nothing at the subgoal, the table's own value at the cap) or
+    #: 'strategist' (gamma times the strategist's greedy value where the strategy ended, so
+    #: that the table values where it stops, as in HAMQ) [-].
+    end_value: str = 'none'
     #: Battery level at which the RECHARGE strategy ends (REASON_SUBGOAL) [%].
     full_battery: float = 99.0
     #: Maximum ticks of the RECHARGE strategy [ticks].
@@ -87,6 +95,9 @@ class TacticianConfig:
         check_number('step_cap', self.step_cap, 1, integer=True)
         check_number('subgoal_reward', self.subgoal_reward)
         check_number('bounce_penalty', self.bounce_penalty, high=0.0)
+        if self.end_value not in END_VALUES:
+            raise ValueError(f"end_value: must be one of {', '.join(END_VALUES)}, "
+                             f'got {self.end_value!r}')
         check_number('full_battery', self.full_battery, 0.0, 100.0, low_open=True)
         check_number('recharge_cap', self.recharge_cap, 1, integer=True)
         check_number('recharge_speed', self.recharge_speed, 0.0, low_open=True)

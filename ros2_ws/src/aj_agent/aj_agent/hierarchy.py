@@ -132,7 +132,7 @@ class HierarchicalAgent:
         self.last_termination = taken.status
         self.last_handback = None
         self.last_proposal = None
-        option = strategy = None
+        option = strategy = value = None
         if taken.status is not None:  # 2.
             handback = take_termination(self.strategist, taken.status)
             self.last_handback = handback.status
@@ -143,12 +143,14 @@ class HierarchicalAgent:
                                      choose(self.root, obs, tick, episode), verdicts)
             if not handback.ending:
                 given = option if handback.waits else None
-                strategy = _decide(self.judges.get('strategist'), self.strategist,
-                                   choose(self.strategist, obs, tick, episode, given), verdicts)
+                chosen = choose(self.strategist, obs, tick, episode, given)
+                strategy = _decide(self.judges.get('strategist'), self.strategist, chosen,
+                                   verdicts)
+                value = chosen.value
         if taken.ending:
             self._closed = int(step.episode)
             return None, verdicts
-        self.last_proposal = choose(self.tactician, obs, tick, episode, strategy)  # 4.
+        self.last_proposal = choose(self.tactician, obs, tick, episode, strategy, value)  # 4.
         command = _decide(self.judges.get('tactician'), self.tactician, self.last_proposal,
                           verdicts)
         return command, verdicts

@@ -129,20 +129,27 @@ class Strategist(OneTableLearner):
         """Choose the next strategy (or RECHARGE under RECHARGE_OPTION) and learn."""
         s, key = self.discretiser.encode(obs, self.recent)
         self._key = key
+        allowed = self.available(obs)
+        value = self._value(s, allowed)  # before this decision's update
         if self.root_option == RECHARGE_OPTION:
             if self._pending is not None and self._last is not None:
                 self._learn(s, None)  # truncated: the root switched to recharging
             self._pending = self._last = None
-            return Proposal(RECHARGE, key, NO_OPTION, int(tick), int(episode))
+            return Proposal(RECHARGE, key, NO_OPTION, int(tick), int(episode), value)
         if self.root_option != EXPLORE:
             raise RuntimeError('strategist: propose() without a root option; call '
                                'start_option()')
-        a = self.table.select(s, self.available(obs))
+        a = self.table.select(s, allowed)
         if self._pending is not None and self._last is not None:
             self._learn(s, a)  # SMDP SARSA: R + gamma ** duration * Q(s', a')
         self._pending = None
         self._last = (s, a, a)
-        return Proposal(a, key, NO_OPTION, int(tick), int(episode))
+        return Proposal(a, key, NO_OPTION, int(tick), int(episode), value)
+
+    def _value(self, s: int, allowed) -> float:
+        """Greedy value of state s over the strategies that may be chosen there."""
+        row = self.table.q[s].tolist()
+        return float(max(row) if allowed is None else max(row[a] for a in allowed))
 
     def on_verdict(self, verdict) -> None:
         if self.root_option == RECHARGE_OPTION:

@@ -204,7 +204,7 @@ class _Driver:
         self._last_decision: Optional[Tuple[int, int]] = None
         #: Choices of the level above by (episode, tick) (tactician: strategies; strategist:
         #: root options), and the taken tick (key, stamp, obs) whose decision waits for one.
-        self._choices: Dict[Tuple[int, int], int] = {}
+        self._choices: Dict[Tuple[int, int], Tuple[int, Optional[float]]] = {}
         self._waiting: Optional[Tuple[Tuple[int, int], int, Any]] = None
         self._processed: Optional[Tuple[int, int]] = None   # newest input key taken
         self._stamp_keys: Dict[int, List[Tuple[int, int]]] = {}  # stamp -> tick keys seen
@@ -332,9 +332,11 @@ class _Driver:
             return out + self._resume()
         return out + [self._decided(choose(self.core, obs, key[1], key[0]), key, stamp)]
 
-    def _given(self, option: int, tick: int, episode: int) -> None:
-        """Hold a choice of the level above for tick (episode, tick)."""
-        self._choices[(int(episode), int(tick))] = int(option)
+    def _given(self, option: int, tick: int, episode: int,
+               value: Optional[float] = None) -> None:
+        """Hold a choice of the level above for tick (episode, tick), with its chooser's value
+        (the strategist's, for the tactician; None: not given)."""
+        self._choices[(int(episode), int(tick))] = (int(option), value)
         _bound(self._choices)
 
     def _resume(self) -> List[Out]:
@@ -343,8 +345,8 @@ class _Driver:
         if self._waiting is None:
             return []
         key, stamp, obs = self._waiting
-        option = self._choices.pop(key, None)
-        if option is None:
+        choice = self._choices.pop(key, None)
+        if choice is None:
             if self.lockstep and self._moved_on(key, stamp):
                 self._waiting = None
                 self.warnings.append(self._gave_up(key))
@@ -352,7 +354,9 @@ class _Driver:
         self._waiting = None
         for k in [k for k in self._choices if k < key]:
             del self._choices[k]
-        return [self._decided(choose(self.core, obs, key[1], key[0], option), key, stamp)]
+        option, value = choice
+        return [self._decided(choose(self.core, obs, key[1], key[0], option, value), key,
+                              stamp)]
 
     def _moved_on(self, key, stamp: int) -> bool:
         """Whether the env moved past waiting tick ``key`` (its choice will not come)."""
@@ -460,8 +464,9 @@ class TacticianDriver(PrimitiveDriver):
         super().__init__(core, judged, lockstep, needs)
 
     @_recorded
-    def on_strategy(self, option: int, tick: int, episode: int) -> List[Out]:
-        self._given(option, tick, episode)
+    def on_strategy(self, option: int, tick: int, episode: int,
+                    value: Optional[float] = None) -> List[Out]:
+        self._given(option, tick, episode, value)
         return self.pump() if self.lockstep else self._resume()
 
     def _moved_on(self, key, stamp: int) -> bool:

@@ -4,7 +4,10 @@ per direction strategy, and the fixed recharge policy for the RECHARGE strategy.
 A direction strategy ends at its subgoal (:func:`aj_agent.options.subgoal_holds`, with the
 ``subgoal_reward`` pseudo-reward; terminal), at ``step_cap`` (a truncation) or at the episode
 end; RECHARGE ends at ``full_battery``, at ``recharge_cap`` or at the episode end. The reported
-reward is discounted with the strategist's gamma (``report_gamma``).
+reward is discounted with the strategist's gamma (``report_gamma``). With ``end_value:
+strategist`` the last update of a strategy that ended at its subgoal or cap waits for the next
+strategy's choice (``start(strategy, tick, value)``) and bootstraps on gamma times the
+strategist's value there; it is dropped if no choice comes.
 """
 
 from __future__ import annotations
@@ -80,6 +83,8 @@ class Tactician:
         self.strategy = NO_OPTION
         self.last_verdict = None
         self._critical = self.discretiser.ranges.thresholds[CRITICAL]
+        self._end_value = config.end_value == 'strategist'
+        self._final = None  # (table, s, executed, proposed, r, s2, reason) awaiting a value
         self._reset_option()
 
     def _reset_option(self) -> None:
@@ -117,6 +122,7 @@ class Tactician:
         """Take the env step of tick k: learn, and report the end of the strategy if it ended."""
         tick, episode = int(tick), int(episode)
         if int(step.tick) == 0 or self.strategy == NO_OPTION:
+            self._final = None  # no strategy came after the last one (a given-up wait)
             if int(step.tick) == 0:
                 self.end_episode()
             return Termination(LEVEL_TACTICIAN, NO_OPTION, tick, episode,
@@ -146,7 +152,9 @@ class Tactician:
         if strategy in DIRECTIONS and self._last is not None:
             table = self.tables[strategy]
             s, executed, proposed = self._last
-            if reason == REASON_SUBGOAL:
+            if self._end_value and reason in (REASON_SUBGOAL, REASON_STEP_CAP):
+                self._final = (table, s, executed, proposed, r, s2, reason)  # see start()
+            elif reason == REASON_SUBGOAL:
                 table.learn(s, executed, proposed, r + cfg.subgoal_reward, s2, None,
                             terminal=True)
             elif reason == REASON_EPISODE_END:
@@ -165,13 +173,33 @@ class Tactician:
         self._reset_option()
         return termination
 
-    def start(self, strategy: int, tick: int) -> None:
-        """Begin enacting a strategy (0-3 direction, 4 RECHARGE) chosen at tick ``tick``."""
+    def start(self, strategy: int, tick: int, value: Optional[float] = None) -> None:
+        """Begin enacting a strategy (0-3 direction, 4 RECHARGE) chosen at tick ``tick``.
+
+        ``value``: the strategist's greedy value where the last strategy ended (its
+        proposal's), for that strategy's last update under ``end_value: strategist``; None
+        makes that update the one of ``end_value: none``.
+        """
         if isinstance(strategy, bool) or int(strategy) not in STRATEGIES:
             raise ValueError(f'tactician: strategy must be one of {STRATEGIES}, got {strategy!r}')
+        if self._final is not None:
+            self._learn_final(value)
         self.strategy = int(strategy)
         self._reset_option()
         self.start_tick = int(tick)
+
+    def _learn_final(self, value: Optional[float]) -> None:
+        table, s, executed, proposed, r, s2, reason = self._final
+        self._final = None
+        if reason == REASON_SUBGOAL:
+            r += self.config.subgoal_reward
+        if value is not None:
+            table.learn(s, executed, proposed, r + self.config.sarsa.gamma * float(value), s2,
+                        None, terminal=True)
+        elif reason == REASON_SUBGOAL:
+            table.learn(s, executed, proposed, r, s2, None, terminal=True)
+        else:
+            table.learn(s, executed, proposed, r, s2, None)  # truncated
 
     def propose(self, obs, tick: int, episode: int) -> Proposal:
         """Choose the primitive action of tick k and learn from the transition into k."""
@@ -200,6 +228,7 @@ class Tactician:
         """Forget the per-episode state (the tables persist)."""
         self.strategy = NO_OPTION
         self.last_verdict = None
+        self._final = None
         self._reset_option()
 
     def set_greedy(self, flag: bool) -> None:

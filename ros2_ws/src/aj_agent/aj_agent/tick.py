@@ -29,10 +29,6 @@ from typing import Optional
 from aj_agent.options import REASON_EPISODE_END, Termination
 from aj_vocab.records import Proposal
 
-#: How a level starts the choice of the level above (Taken.waits): the tactician enacts a
-#: strategy, the strategist runs a root option.
-_START = {'tactician': 'start', 'strategist': 'start_option'}
-
 
 @dataclass(frozen=True)
 class Taken:
@@ -86,9 +82,15 @@ def take_handback(root, handback: Termination) -> Taken:
     return _taken(root, None, ends_episode(handback))
 
 
-def choose(core, obs, tick: int, episode: int, given: Optional[int] = None) -> Proposal:
+def choose(core, obs, tick: int, episode: int, given: Optional[int] = None,
+           value: Optional[float] = None) -> Proposal:
     """Step 3: the level's proposal of tick ``tick``. ``given``: the choice of the level above
-    that the decision waited for (:attr:`Taken.waits`), started first at this tick."""
+    that the decision waited for (:attr:`Taken.waits`), started first at this tick: the
+    tactician enacts the strategy (with ``value``, the strategist's proposal's), the
+    strategist runs the root option."""
     if given is not None:
-        getattr(core, _START[core.level])(int(given), int(tick))
+        if core.level == 'tactician':
+            core.start(int(given), int(tick), value)
+        else:
+            core.start_option(int(given), int(tick))
     return core.propose(obs, int(tick), int(episode))

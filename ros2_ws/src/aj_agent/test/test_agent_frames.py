@@ -129,6 +129,12 @@ def test_shipped_settings_files_load():
     landmark = agent_config.load(config / 'landmark.yaml').hierarchy.strategist
     assert (landmark.use_ranges, landmark.landmark_cell, landmark.sarsa.q_init) == \
         (False, 2.5, -100.0)
+    end = agent_config.load(config / 'end_value.yaml').hierarchy.tactician
+    # the round-7 winner, as committed with its table
+    assert agent_config.load(config / 'end_value.yaml').raw == agent_config.load(
+        Path(__file__).resolve().parents[4] / 'docs' / 'tuning' / 'settings'
+        / 'ev_q100_g99.yaml').raw
+    assert (end.end_value, end.sarsa.q_init, end.sarsa.gamma) == ('strategist', -100.0, 0.99)
     tuned = agent_config.load(config / 'tuned_calibrated.yaml')
     winners = Path(__file__).resolve().parents[4] / 'docs' / 'tuning' / 'settings'
     for section, winner in (('flat', 'flat'), ('tactician', 'hrl'), ('strategist', 'hrl')):

@@ -383,3 +383,80 @@ def test_bounce_penalty_enters_the_table_but_not_the_reported_reward():
 def test_bounce_penalty_must_be_a_non_positive_number(value):
     with pytest.raises(ValueError, match='bounce_penalty'):
         tactician(bounce_penalty=value)
+
+
+def test_end_value_bootstraps_the_last_update_on_the_strategists_value_once_it_comes():
+    t = tactician(subgoal_reward=20.0, end_value='strategist', step_cap=2)
+    p0 = started(t, UP)
+    s0 = t.discretiser.index(FAR)
+    end = t.observe(1, 0, Obs((0.2, 5, 5, 5), (0.0, 0.0)), Step(1, reward=-1.0))
+    assert end.reason == REASON_SUBGOAL
+    assert t.tables[UP].q[s0, p0.action] == 0.0  # the update waits for the next choice
+    t.start(RIGHT, 1, value=-50.0)
+    # terminal target r + subgoal reward + gamma * value: 0.2 * (-1 + 20 + 0.9 * -50)
+    assert t.tables[UP].q[s0, p0.action] == pytest.approx(0.2 * (-1.0 + 20.0 - 45.0))
+    # at the step cap as well: no pseudo-reward, the value in place of the table's own
+    t.propose(FAR, 1, 0)
+    assert t.observe(2, 0, FAR, Step(2, reward=-1.0)) is None
+    t.propose(FAR, 2, 0)
+    before = t.tables[RIGHT].q.copy()
+    assert t.observe(3, 0, FAR, Step(3, reward=-1.0)).reason == REASON_STEP_CAP
+    t.start(LEFT, 3, value=-10.0)
+    changed = np.argwhere(t.tables[RIGHT].q != before)
+    assert len(changed) == 1
+    assert t.tables[RIGHT].q[tuple(changed[0])] == pytest.approx(
+        before[tuple(changed[0])] + 0.2 * (-1.0 - 9.0 - before[tuple(changed[0])]))
+
+
+def test_end_value_without_a_value_is_the_plain_update_and_a_missed_choice_drops_it():
+    plain, valued = tactician(subgoal_reward=20.0), tactician(subgoal_reward=20.0,
+                                                              end_value='strategist')
+    wall = Obs((0.2, 5, 5, 5), (0.0, 0.0))
+    for t in (plain, valued):
+        started(t, UP)
+        assert t.observe(1, 0, wall, Step(1, reward=-1.0)).reason == REASON_SUBGOAL
+        t.start(RIGHT, 1)  # no value given (a strategist that sends none)
+    assert np.array_equal(plain.tables[UP].q, valued.tables[UP].q)
+    assert plain.tables[UP].q.max() == pytest.approx(0.2 * 19.0)
+    dropped = tactician(end_value='strategist')
+    started(dropped, UP)
+    assert dropped.observe(1, 0, wall, Step(1, reward=-1.0)).reason == REASON_SUBGOAL
+    # no strategy came (a given-up wait): the next tick reports none active, and the update
+    # of the ended strategy is not made later with another state's value
+    assert dropped.observe(2, 0, FAR, Step(2, reward=-1.0)).option == NO_OPTION
+    dropped.start(RIGHT, 2, value=-1000.0)
+    assert not dropped.tables[UP].q.any()
+
+
+def test_strategist_proposals_carry_its_value_over_the_strategies_it_may_choose():
+    s = explore_strategist(battery=False)
+    corner = Obs((0.2, 5.0, 5.0, 0.3), (0.0, 0.1))  # UP and LEFT masked (their subgoal holds)
+    state = s.discretiser.index(corner, NO_OPTION)
+    s.table.q[state] = (50.0, -3.0, -7.0, 40.0)
+    assert s.propose(corner, 0, 0).value == -3.0
+    open_space = FAR
+    s.table.q[s.discretiser.index(open_space, s.recent[0])] = (-9.0, -8.0, -1.5, -4.0)
+    assert s.propose(open_space, 1, 0).value == -1.5
+
+
+def test_end_value_must_be_none_or_strategist():
+    with pytest.raises(ValueError, match="end_value: must be one of none, strategist"):
+        tactician(end_value='root')
+
+
+def test_the_hierarchy_passes_the_strategists_value_to_the_tactician():
+    from aj_agent.configs import TacticianConfig as TC
+    configs = HierarchyConfig(tactician=TC(end_value='strategist'))
+    valued, plain = (HierarchicalAgent(configs, seed=3), HierarchicalAgent(seed=3))
+    starts = []
+    original = valued.tactician.start
+
+    def spy(strategy, tick, value=None):
+        starts.append(value)
+        original(strategy, tick, value)
+    valued.tactician.start = spy
+    run_episodes(valued, BoxEnv(), episodes=2)
+    run_episodes(plain, BoxEnv(), episodes=2)
+    assert starts and all(isinstance(v, float) for v in starts)
+    assert not np.array_equal(np.stack([t.q for t in valued.tactician.tables]),
+                              np.stack([t.q for t in plain.tactician.tables]))

@@ -9,6 +9,8 @@ learner's own return (docs/learning.md). These tests check them on seeds that th
   flat SARSA fewer than half, in ``one_wall`` and in ``goal_room`` (both worlds fixed before
   any held-out run). The hierarchy in ``goal_room`` does not (docs/learning.md): a strict
   expected failure.
+* the hierarchy with ``end_value.yaml`` (its tactician values where its strategy ends,
+  chosen on the tuning seeds) meets the hierarchy's criterion in both worlds.
 * in the building neither learner needs clearly fewer steps at the end (a strict expected
   failure, issue 4's, restated on the held-out seeds), and with these defaults neither does the
   hierarchy with ``landmark.yaml`` (a strict expected failure: it passed with the earlier
@@ -43,17 +45,17 @@ RATIO = {'hrl': 1 / 3, 'flat': 1 / 2}
 
 def fly(job):
     """(job, (steps, collisions) per episode) of one in-process run of (preset, world, seed,
-    step cap)."""
-    preset, world, seed, cap = job
+    step cap, agent settings file or None)."""
+    preset, world, seed, cap, settings = job
     spec = RunSpec(preset=preset, episodes=EPISODES, seed=seed,
-                   world=str(WORLDS / f'{world}.yaml'), max_steps=cap)
+                   world=str(WORLDS / f'{world}.yaml'), max_steps=cap, agent_config=settings)
     rows = run_batch(spec).finished()
     return job, np.array([(row.steps, row.collisions) for row in rows], dtype=float)
 
 
-def fly_all(worlds, cap=MAX_STEPS):
+def fly_all(worlds, cap=MAX_STEPS, presets=('flat', 'hrl'), settings=None):
     """{(preset, world): [runs of the held-out seeds]} for flat and hrl, on two workers."""
-    jobs = [(p, w, k, cap) for p in ('flat', 'hrl') for w in worlds for k in HELD_OUT]
+    jobs = [(p, w, k, cap, settings) for p in presets for w in worlds for k in HELD_OUT]
     done = dict(run_unordered(fly, jobs, workers=2))
     out = {}
     for job in jobs:  # in seed order, whatever order they finished in
@@ -64,6 +66,14 @@ def fly_all(worlds, cap=MAX_STEPS):
 @pytest.fixture(scope='module')
 def family():
     return fly_all(('one_wall', 'goal_room'))
+
+
+@pytest.fixture(scope='module')
+def end_value():
+    """The hierarchy with end_value.yaml (docs/learning.md, round 7) in the two worlds."""
+    return fly_all(('one_wall', 'goal_room'), presets=('hrl',),
+                   settings=str(Path(__file__).resolve().parents[1] / 'config'
+                                / 'end_value.yaml'))
 
 
 @pytest.fixture(scope='module')
@@ -92,6 +102,15 @@ def test_clearly_fewer_actions_at_the_end_on_held_out_seeds(family, preset, worl
     runs = family[(preset, world)]
     first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
     assert last < RATIO[preset] * first, (preset, world, first, last)
+
+
+@pytest.mark.parametrize('world', ['one_wall', 'goal_room'])
+def test_a_tactician_that_values_where_it_stops_learns_both_worlds(end_value, world):
+    """end_value.yaml (chosen on tuning seeds 1-5) on the held-out seeds: the hierarchy's
+    criterion, in goal_room too, where the defaults' hierarchy fails it."""
+    runs = end_value[('hrl', world)]
+    first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
+    assert last < RATIO['hrl'] * first, (world, first, last)
 
 
 @pytest.mark.xfail(strict=True, reason='measured on seeds 101-103, step cap 3000: flat 1,181 -> '

@@ -22,6 +22,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from aj_vocab.directions import DOWN
+
 ROOT = Path(__file__).resolve().parents[4]
 INSTALL = ROOT / 'ros2_ws' / 'install'
 WORLD = ROOT / 'ros2_ws' / 'src' / 'aj_sim' / 'config' / 'worlds' / 'open_room.yaml'
@@ -45,11 +47,19 @@ CASES = {
     'flat': ('flat', (), False),
     'hrl': ('hrl', (), False),
     'shrl-battery': ('hrl', ('tactician', 'root'), True),
+    # the strategist's value reaches the tactician through the strategist's judge node
+    'end-value': ('hrl', ('strategist',), False),
 }
+#: Tactician and judge parameters of a case beyond the defaults.
+TACTICIAN = {'end-value': {'end_value': 'strategist'}}
+#: Seeds other than 4: one on which end_value changes the first episode already.
+SEEDS = {'end-value': 7}
+JUDGE = {'strategist': {'backup_action': DOWN}}
 
 
-def batch_episodes(agent, judged, battery, seed):
+def batch_episodes(agent, judged, battery, seed, tactician=None):
     """(steps, return, collisions) per episode from the in-process protocol."""
+    from aj_agent.configs import HierarchyConfig, TacticianConfig
     from aj_agent.hierarchy import FlatController, HierarchicalAgent, RandomController
     from aj_judge.judge import JudgeConfig
     from aj_judge.level import LevelJudge
@@ -57,11 +67,13 @@ def batch_episodes(agent, judged, battery, seed):
     from aj_sim.env import UavEnv
     from aj_sim.world import load_world
     env = UavEnv(load_world(str(WORLD)), SimConfig(max_steps=MAX_STEPS, battery=battery))
-    judges = {level: LevelJudge.for_level(level, JudgeConfig(), seed) for level in judged}
+    judges = {level: LevelJudge.for_level(level, JudgeConfig(), seed, **JUDGE.get(level, {}))
+              for level in judged}
     controller = {'random': lambda: RandomController(seed=seed),
                   'flat': lambda: FlatController(seed=seed),
-                  'hrl': lambda: HierarchicalAgent(seed=seed, judges=judges,
-                                                   battery=battery)}[agent]()
+                  'hrl': lambda: HierarchicalAgent(
+                      HierarchyConfig(tactician=TacticianConfig(**(tactician or {}))),
+                      seed=seed, judges=judges, battery=battery)}[agent]()
     out = []
     for episode in range(EPISODES):
         obs, info = env.reset(seed=seed if episode == 0 else None)
@@ -77,7 +89,8 @@ def batch_episodes(agent, judged, battery, seed):
     return out
 
 
-def start_graph(tmp_path, agent, judged, battery, seed, domain, episodes=EPISODES):
+def start_graph(tmp_path, agent, judged, battery, seed, domain, episodes=EPISODES,
+                tactician=None):
     levels = ('root', 'strategist', 'tactician') if agent == 'hrl' else (agent,)
     common = {'use_sim_time': True, 'seed': seed}
     params = {'env': {'world': str(WORLD), 'episodes': episodes, 'mode': 'lockstep',
@@ -89,8 +102,10 @@ def start_graph(tmp_path, agent, judged, battery, seed, domain, episodes=EPISODE
         params[level] = dict(common, judged=topic_level in judged)
         if agent == 'hrl':
             params[level]['battery'] = battery
+    if tactician:
+        params['tactician'].update(tactician)
     for level in judged:
-        params[f'judge_{level}'] = dict(common, level=level)
+        params[f'judge_{level}'] = dict(common, level=level, **JUDGE.get(level, {}))
     params_file = tmp_path / 'params.yaml'
     params_file.write_text(yaml.safe_dump(
         {f'/aj/{name}': {'ros__parameters': values} for name, values in params.items()}))
@@ -138,9 +153,9 @@ def env_episodes(text):
 @pytest.mark.parametrize('case', list(CASES))
 def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case, ros_domain):
     agent, judged, battery = CASES[case]
-    seed = 4
+    seed = SEEDS.get(case, 4)
     procs = start_graph(tmp_path, agent, judged, battery, seed,
-                        str(ros_domain))
+                        str(ros_domain), tactician=TACTICIAN.get(case))
     try:
         deadline = time.monotonic() + TIMEOUT
         text = ''
@@ -159,8 +174,10 @@ def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case, ros_doma
     assert ' 0 stale dropped, 0 rejected, 0 ticks held' in text, text  # every command in time
     graph = env_episodes(text)
     assert len(graph) == EPISODES and all(steps > 0 for steps, _, _ in graph)
-    batch = batch_episodes(agent, judged, battery, seed)
+    batch = batch_episodes(agent, judged, battery, seed, TACTICIAN.get(case))
     assert [(s, pytest.approx(r), c) for s, r, c in graph] == batch
+    if case in TACTICIAN:  # the setting changes these episodes, so the graph applied it
+        assert batch != batch_episodes(agent, judged, battery, seed)
     for name, log in logs.items():
         assert 'Traceback' not in log, f'{name}: {log[-2000:]}'
 

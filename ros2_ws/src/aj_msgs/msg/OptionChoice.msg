@@ -19,6 +19,7 @@ uint8 option      # the chosen (or ended) option, one of the constants above [-]
 uint64 tick       # command tick the choice is for, or at which the option ended [-]
 uint32 episode    # episode index [-]
 string state_key  # the chooser's discretised state (what a judge at this level keys on) [-]
+float64 value     # the chooser's greedy value of its state (strategist choices); NaN: not given [-]
 
 bool terminated   # false: a new choice; true: the option named above has ended [-]
 uint8 REASON_NONE = 0

@@ -164,8 +164,10 @@ def proposal_from_command(msg: PrimitiveCommand) -> Proposal:
 
 def proposal_from_option(msg: OptionChoice) -> Proposal:
     """A strategist- or root-level proposal from an OptionChoice (a new choice)."""
+    value = float(msg.value)
     return Proposal(action=int(msg.option), state_key=str(msg.state_key), option=NO_OPTION,
-                    tick=int(msg.tick), episode=int(msg.episode))
+                    tick=int(msg.tick), episode=int(msg.episode),
+                    value=None if math.isnan(value) else value)
 
 
 def proposal_from_msg(msg) -> Proposal:
@@ -192,7 +194,8 @@ def option_from_proposal(proposal: Proposal, level: str, stamp=None) -> OptionCh
     """The OptionChoice a root or strategist publishes for a proposal (a new choice)."""
     msg = OptionChoice(level=CHOOSER_CODES[level], option=int(proposal.action),
                        tick=int(proposal.tick), episode=int(proposal.episode),
-                       state_key=str(proposal.state_key), terminated=False)
+                       state_key=str(proposal.state_key), terminated=False,
+                       value=math.nan if proposal.value is None else float(proposal.value))
     msg.header.frame_id = MAP_FRAME
     if stamp is not None:
         msg.header.stamp = stamp

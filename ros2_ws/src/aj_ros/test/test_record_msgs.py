@@ -1,5 +1,7 @@
 """Message conversion (needs the built aj_msgs; no rclpy.init)."""
 
+import math
+
 import pytest
 
 import aj_msgs.msg as msgs  # noqa: E402  (missing aj_msgs fails the module, never skips it)
@@ -21,6 +23,19 @@ def test_option_round_trip_uses_no_option():
     msg = record_msgs.option_from_proposal(proposal, 'strategist')
     assert msg.level == msgs.OptionChoice.STRATEGIST and not msg.terminated
     assert record_msgs.proposal_from_msg(msg) == proposal
+    assert math.isnan(msg.value)  # no value given travels as NaN
+
+
+def test_option_round_trip_keeps_the_choosers_value_and_a_judge_passes_it_on():
+    proposal = Proposal(action=RIGHT, state_key='s', option=NO_OPTION, tick=7, episode=1,
+                        value=-123.25)
+    msg = record_msgs.option_from_proposal(proposal, 'strategist')
+    assert msg.value == -123.25 and record_msgs.proposal_from_msg(msg) == proposal
+    verdict = Verdict(proposed=RIGHT, judged=DOWN, overruled=True, probability=0.5,
+                      state_key='s', enabled=True, interjections=1, tick=7, episode=1,
+                      level='strategist')
+    judged = record_msgs.judged_output(msg, verdict)
+    assert (judged.option, judged.value) == (DOWN, -123.25)
 
 
 @pytest.mark.parametrize('level', ['tactician', 'strategist', 'root'])

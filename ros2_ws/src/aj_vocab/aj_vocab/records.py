@@ -5,6 +5,7 @@ what a judge made of it (`Verdict`, JudgeVerdict). Conversion to and from the me
 beside the nodes, never here."""
 
 from dataclasses import dataclass
+from typing import Optional
 
 #: StepInfo.command at tick 0 (no command executed yet); same as StepEvent's 255.
 NO_COMMAND = 255
@@ -68,6 +69,10 @@ class Proposal:
     tick: int
     #: Episode index [-].
     episode: int
+    #: The chooser's greedy value of its state, max over the options it may choose
+    #: (strategist proposals; a tactician with ``end_value: strategist`` bootstraps on it);
+    #: None: not given [-].
+    value: Optional[float] = None
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ def test_records_are_frozen_with_the_fields_of_their_messages():
     assert [f.name for f in dataclasses.fields(Observation)] == [
         'ranges', 'velocity', 'battery', 'recharge']
     assert [f.name for f in dataclasses.fields(Proposal)] == [
-        'action', 'state_key', 'option', 'tick', 'episode']
+        'action', 'state_key', 'option', 'tick', 'episode', 'value']
     assert [f.name for f in dataclasses.fields(Verdict)][-3:] == ['tick', 'episode', 'level']
     assert 'impact_walls' in {f.name for f in dataclasses.fields(StepInfo)}
     proposal = Proposal(action=UP, state_key='s', option=NO_OPTION, tick=0, episode=0)

@@ -7,6 +7,8 @@ readings, stamps) are converted by :mod:`aj_ros.record_msgs`.
 
 from __future__ import annotations
 
+import math
+
 from aj_agent.options import Termination
 from aj_msgs.msg import OptionChoice
 from aj_ros.record_msgs import MAP_FRAME, time_msg
@@ -18,7 +20,8 @@ def termination_to_msg(termination: Termination, stamp: int) -> OptionChoice:
                        tick=int(termination.tick), episode=int(termination.episode),
                        state_key=str(termination.state_key), terminated=True,
                        reason=int(termination.reason), duration=int(termination.duration),
-                       discounted_reward=float(termination.discounted_reward))
+                       discounted_reward=float(termination.discounted_reward),
+                       value=math.nan)
     msg.header.frame_id = MAP_FRAME
     msg.header.stamp = time_msg(stamp)
     return msg

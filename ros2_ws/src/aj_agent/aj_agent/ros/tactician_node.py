@@ -9,6 +9,8 @@ Subscribes ``scan``, ``velocity``, ``recharge``, ``step``, ``strategy`` (and
 (the end of a strategy, or "none active" at tick 0).
 """
 
+import math
+
 from aj_agent.configs import StrategistConfig, TacticianConfig
 from aj_agent.ros.node_common import AgentNode, declare, declare_config, run
 from aj_agent.sync import TacticianDriver
@@ -38,7 +40,9 @@ class TacticianNode(AgentNode):
     def _on_strategy(self, msg) -> None:
         if msg.terminated:
             return  # not a choice
-        self._emit(self.driver.on_strategy(int(msg.option), int(msg.tick), int(msg.episode)))
+        value = None if math.isnan(msg.value) else float(msg.value)
+        self._emit(self.driver.on_strategy(int(msg.option), int(msg.tick), int(msg.episode),
+                                           value))
 
     def describe(self) -> str:
         c = self.config
