@@ -1,0 +1,1 @@
+tactician: {end_value: strategist}

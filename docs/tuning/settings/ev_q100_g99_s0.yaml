@@ -1,0 +1,1 @@
+tactician: {end_value: strategist, q_init: -100.0, gamma: 0.99, subgoal_reward: 0.0}

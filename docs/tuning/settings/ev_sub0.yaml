@@ -1,0 +1,1 @@
+tactician: {end_value: strategist, subgoal_reward: 0.0}
