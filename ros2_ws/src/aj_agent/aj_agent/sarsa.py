@@ -171,7 +171,8 @@ class Sarsa:
         q[sa] += alpha * (r + self._gamma ** duration * self.value(s2) - q[sa])
 
     def learn(self, s: int, executed: Optional[int], proposed: int, r: float, s2: int,
-              a2: Optional[int], terminal: bool = False, duration: int = 1) -> None:
+              a2: Optional[int], terminal: bool = False, duration: int = 1,
+              after: Optional[float] = None) -> None:
         """Eq. 3 with judge feedback (paper Section III.A): the one update every learner calls.
 
         The executed action gets reward r; when a judge replaced the proposal, the proposed
@@ -179,14 +180,18 @@ class Sarsa:
         action a2 (gamma ** duration for an option). ``executed=None``: the judge executed
         something that has no entry in this table (the strategist's RECHARGE), so only the
         proposed action learns, with ``proposed_factor`` * r. ``a2=None`` with
-        ``terminal=False`` means truncated (greedy bootstrap).
+        ``terminal=False`` means truncated (greedy bootstrap). ``after``: a bootstrap given
+        from outside, the discounted value of what follows: the target is the action's reward
+        plus ``after`` (the proposed action's reward is scaled, ``after`` is not).
         Executed first, then proposed.
         """
         if self.greedy:
             return
         pairs = ((executed, r), (proposed, self._proposed_factor * r))
         for action, reward in pairs if executed is not None else pairs[1:]:
-            if terminal:
+            if after is not None:
+                self.smdp_update(s, action, reward + after, duration, s2, 0, terminal=True)
+            elif terminal:
                 self.smdp_update(s, action, reward, duration, s2, 0, terminal=True)
             elif a2 is None:
                 self.truncated_update(s, action, reward, s2, duration)

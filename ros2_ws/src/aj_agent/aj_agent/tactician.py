@@ -194,8 +194,8 @@ class Tactician:
         if reason == REASON_SUBGOAL:
             r += self.config.subgoal_reward
         if value is not None:
-            table.learn(s, executed, proposed, r + self.config.sarsa.gamma * float(value), s2,
-                        None, terminal=True)
+            table.learn(s, executed, proposed, r, s2, None,
+                        after=self.config.sarsa.gamma * float(value))
         elif reason == REASON_SUBGOAL:
             table.learn(s, executed, proposed, r, s2, None, terminal=True)
         else:

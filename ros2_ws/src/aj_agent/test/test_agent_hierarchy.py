@@ -408,6 +408,22 @@ def test_end_value_bootstraps_the_last_update_on_the_strategists_value_once_it_c
         before[tuple(changed[0])] + 0.2 * (-1.0 - 9.0 - before[tuple(changed[0])]))
 
 
+def test_end_value_scales_an_overruled_proposals_reward_but_not_the_strategists_value():
+    t = tactician(subgoal_reward=20.0, end_value='strategist')
+    p0 = started(t, UP)
+    s0 = t.discretiser.index(FAR)
+    backup = (p0.action + 2) % 4
+    t.on_verdict(Verdict(p0.action, backup, True, 0.95, p0.state_key, True, 1))
+    assert t.observe(1, 0, Obs((0.2, 5, 5, 5), (0.0, 0.0)),
+                     Step(1, reward=-1.0)).reason == REASON_SUBGOAL
+    t.start(RIGHT, 1, value=-100.0)
+    q = t.tables[UP].q
+    # Section III.A: the executed action gets r, the proposed one 0.5 * r; both then add the
+    # discounted value of what follows, 0.9 * -100, unscaled
+    assert q[s0, backup] == pytest.approx(0.2 * (-1.0 + 20.0 - 90.0))
+    assert q[s0, p0.action] == pytest.approx(0.2 * (0.5 * (-1.0 + 20.0) - 90.0))
+
+
 def test_end_value_without_a_value_is_the_plain_update_and_a_missed_choice_drops_it():
     plain, valued = tactician(subgoal_reward=20.0), tactician(subgoal_reward=20.0,
                                                               end_value='strategist')
