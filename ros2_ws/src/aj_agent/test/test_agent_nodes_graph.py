@@ -47,8 +47,9 @@ CASES = {
     'flat': ('flat', (), False),
     'hrl': ('hrl', (), False),
     'shrl-battery': ('hrl', ('tactician', 'root'), True),
-    # the strategist's value reaches the tactician through the strategist's judge node
-    'end-value': ('hrl', ('strategist',), False),
+    # the strategist's value reaches the tactician through the strategist's judge node, and
+    # the tactician's judge overrules some of the proposals whose updates it enters
+    'end-value': ('hrl', ('tactician', 'strategist'), False),
 }
 #: Tactician and judge parameters of a case beyond the defaults.
 TACTICIAN = {'end-value': {'end_value': 'strategist'}}
