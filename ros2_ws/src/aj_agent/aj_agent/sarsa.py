@@ -132,9 +132,13 @@ class Sarsa:
             return int(allowed[self.rng.integers(len(allowed))])
         return self.greedy_action(s, allowed)
 
-    def value(self, s: int) -> float:
-        """Greedy value max_a Q(s, a) (the bootstrap of a truncated transition)."""
-        return float(self.q[s].max())
+    def value(self, s: int, allowed: Optional[Sequence[int]] = None) -> float:
+        """Greedy value max_a Q(s, a) (the bootstrap of a truncated transition), over
+        ``allowed`` actions if given."""
+        if allowed is None:
+            return float(self.q[s].max())
+        row = self.q[s].tolist()
+        return float(max(row[a] for a in allowed))
 
     # -- updates ------------------------------------------------------------------------------
     def update(self, s: int, a: int, r: float, s2: int, a2: int, terminal: bool = False) -> None:

@@ -130,7 +130,7 @@ class Strategist(OneTableLearner):
         s, key = self.discretiser.encode(obs, self.recent)
         self._key = key
         allowed = self.available(obs)
-        value = self._value(s, allowed)  # before this decision's update
+        value = self.table.value(s, allowed)  # before this decision's update
         if self.root_option == RECHARGE_OPTION:
             if self._pending is not None and self._last is not None:
                 self._learn(s, None)  # truncated: the root switched to recharging
@@ -145,11 +145,6 @@ class Strategist(OneTableLearner):
         self._pending = None
         self._last = (s, a, a)
         return Proposal(a, key, NO_OPTION, int(tick), int(episode), value)
-
-    def _value(self, s: int, allowed) -> float:
-        """Greedy value of state s over the strategies that may be chosen there."""
-        row = self.table.q[s].tolist()
-        return float(max(row) if allowed is None else max(row[a] for a in allowed))
 
     def on_verdict(self, verdict) -> None:
         if self.root_option == RECHARGE_OPTION:

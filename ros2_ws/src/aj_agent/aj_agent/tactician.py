@@ -152,16 +152,13 @@ class Tactician:
         if strategy in DIRECTIONS and self._last is not None:
             table = self.tables[strategy]
             s, executed, proposed = self._last
-            if self._end_value and reason in (REASON_SUBGOAL, REASON_STEP_CAP):
-                self._final = (table, s, executed, proposed, r, s2, reason)  # see start()
-            elif reason == REASON_SUBGOAL:
-                table.learn(s, executed, proposed, r + cfg.subgoal_reward, s2, None,
-                            terminal=True)
+            if reason in (REASON_SUBGOAL, REASON_STEP_CAP):
+                self._final = (table, s, executed, proposed, r, s2, reason)
+                if not self._end_value:
+                    self._learn_final(None)  # else in start(), with the strategist's value
             elif reason == REASON_EPISODE_END:
                 table.learn(s, executed, proposed, r, s2, None,
                             terminal=not bool(step.truncated))
-            elif reason == REASON_STEP_CAP:
-                table.learn(s, executed, proposed, r, s2, None)  # truncated
             else:
                 self._pending = r
         if reason is None:
@@ -189,6 +186,8 @@ class Tactician:
         self.start_tick = int(tick)
 
     def _learn_final(self, value: Optional[float]) -> None:
+        """The last update of a strategy ended at its subgoal or cap (``_final``); with a
+        value, bootstrapped on gamma times it."""
         table, s, executed, proposed, r, s2, reason = self._final
         self._final = None
         if reason == REASON_SUBGOAL:
