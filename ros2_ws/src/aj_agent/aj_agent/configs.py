@@ -46,8 +46,8 @@ class TacticianConfig:
     """Tactician: one SARSA table per strategy, the subgoal test, the recharge policy."""
 
     #: SARSA hyper-parameters of every strategy table (Table 1: epsilon 0.05).
-    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.3, gamma=0.98,
-                                                                   q_init=-30.0))
+    sarsa: SarsaConfig = field(default_factory=lambda: SarsaConfig(alpha=0.3, gamma=0.99,
+                                                                   q_init=-100.0))
     #: Range bin edges Critical|Close|Far [m]; the first is the subgoal's "near a wall".
     range_thresholds: Tuple[float, ...] = (1.0, 2.5)
     #: Velocity magnitude edges still|slow|fast per axis [m/s].
@@ -73,7 +73,7 @@ class TacticianConfig:
     #: bootstraps on: 'none' (nothing at the subgoal, the table's own value at the cap) or
     #: 'strategist' (gamma times the strategist's greedy value where the strategy ended, so
     #: that the table values where it stops, as in HAMQ) [-].
-    end_value: str = 'none'
+    end_value: str = 'strategist'
     #: Battery level at which the RECHARGE strategy ends (REASON_SUBGOAL) [%].
     full_battery: float = 99.0
     #: Maximum ticks of the RECHARGE strategy [ticks].

@@ -57,7 +57,7 @@ def test_subgoal_along_ignores_sideways_drift():
 
 def test_framed_tactician_learns_in_its_strategy_frame():
     cfg = TacticianConfig(frame='strategy', stationary_along=True, subgoal_reward=20.0,
-                          sarsa=SarsaConfig(alpha=0.5, gamma=0.9, q_init=-5.0))
+                          end_value='none', sarsa=SarsaConfig(alpha=0.5, gamma=0.9, q_init=-5.0))
     tact = Tactician(cfg, component_rng(1, 'tactician'))
     assert all(t.q.shape == (675, 4) for t in tact.tables)
     obs = Obs(ranges=(5.0, 5.0, 5.0, 5.0), velocity=(0.0, 0.0))
@@ -129,18 +129,22 @@ def test_shipped_settings_files_load():
     landmark = agent_config.load(config / 'landmark.yaml').hierarchy.strategist
     assert (landmark.use_ranges, landmark.landmark_cell, landmark.sarsa.q_init) == \
         (False, 2.5, -100.0)
-    end = agent_config.load(config / 'end_value.yaml').hierarchy.tactician
-    # the round-7 winner, as committed with its table
-    assert agent_config.load(config / 'end_value.yaml').raw == agent_config.load(
-        Path(__file__).resolve().parents[4] / 'docs' / 'tuning' / 'settings'
-        / 'ev_q100_g99.yaml').raw
-    assert (end.end_value, end.sarsa.q_init, end.sarsa.gamma) == ('strategist', -100.0, 0.99)
+    settings = Path(__file__).resolve().parents[4] / 'docs' / 'tuning' / 'settings'
+    # the defaults are round 7's winner, whose file is relative to the rounds before it
+    before = agent_config.load(config / 'no_end_value.yaml')
+    winner = {section: {**before.raw.get(section, {}), **values}
+              for section, values in agent_config.load(settings / 'ev_q100_g99.yaml').raw.items()}
+    assert agent_config.from_dict(winner).hierarchy == agent_config.from_dict({}).hierarchy
+    t = before.hierarchy.tactician
+    assert (t.end_value, t.sarsa.q_init, t.sarsa.gamma) == ('none', -30.0, 0.98)
+    assert before.hierarchy != agent_config.from_dict({}).hierarchy
     tuned = agent_config.load(config / 'tuned_calibrated.yaml')
-    winners = Path(__file__).resolve().parents[4] / 'docs' / 'tuning' / 'settings'
     for section, winner in (('flat', 'flat'), ('tactician', 'hrl'), ('strategist', 'hrl')):
-        # the shipped file is the two tunes' winners, as committed with their tables
-        assert tuned.raw[section] == \
-            agent_config.load(winners / f'tune_calibrated_{winner}_winner.yaml').raw[section]
+        # the shipped file is the two tunes' winners, as committed with their tables, and
+        # keeps the tactician of the rounds they ran in
+        pinned = {'end_value': 'none'} if section == 'tactician' else {}
+        assert tuned.raw[section] == {**agent_config.load(
+            settings / f'tune_calibrated_{winner}_winner.yaml').raw[section], **pinned}
 
 
 def test_root_offers_recharge_only_below_a_full_battery():

@@ -29,6 +29,7 @@ def tactician(**kw):
     kw.setdefault('subgoal_reward', 0.0)
     kw.setdefault('frame', 'world')  # hand-computed keys and tests of the world frame and
     kw.setdefault('stationary_along', False)  # the full-stop subgoal (test_agent_frames: the rest)
+    kw.setdefault('end_value', 'none')  # a strategy's updates within itself (the rest: below)
     cfg = TacticianConfig(sarsa=SarsaConfig(alpha=0.2, gamma=0.9, epsilon=0.05), **kw)
     return Tactician(cfg, np.random.default_rng(0), report_gamma=0.9)
 
@@ -462,8 +463,8 @@ def test_end_value_must_be_none_or_strategist():
 
 def test_the_hierarchy_passes_the_strategists_value_to_the_tactician():
     from aj_agent.configs import TacticianConfig as TC
-    configs = HierarchyConfig(tactician=TC(end_value='strategist'))
-    valued, plain = (HierarchicalAgent(configs, seed=3), HierarchicalAgent(seed=3))
+    valued, plain = (HierarchicalAgent(HierarchyConfig(tactician=TC(end_value=end)), seed=3)
+                     for end in ('strategist', 'none'))
     starts = []
     original = valued.tactician.start
 
@@ -471,8 +472,10 @@ def test_the_hierarchy_passes_the_strategists_value_to_the_tactician():
         starts.append(value)
         original(strategy, tick, value)
     valued.tactician.start = spy
-    run_episodes(valued, BoxEnv(), episodes=2)
-    run_episodes(plain, BoxEnv(), episodes=2)
+    # three episodes: on this seed the first strategy to end at its subgoal or cap with the
+    # strategist's value in its target comes in the third
+    run_episodes(valued, BoxEnv(), episodes=3)
+    run_episodes(plain, BoxEnv(), episodes=3)
     assert starts and all(isinstance(v, float) for v in starts)
     assert not np.array_equal(np.stack([t.q for t in valued.tactician.tables]),
                               np.stack([t.q for t in plain.tactician.tables]))

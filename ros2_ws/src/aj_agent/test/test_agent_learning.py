@@ -2,29 +2,25 @@
 
 The defaults were chosen on the learning family of worlds (aj_sim/config/worlds: one_wall,
 goal_room, corridor, switchback, hall) and the calibrated world, on tuning seeds 1-5, by each
-learner's own return (docs/learning.md). These tests check them on seeds that the choice never saw,
-101-103, 150 episodes at a step cap of 3,000:
+learner's own return (docs/learning.md; the hierarchy's tactician values where its strategy
+ends since round 7). These tests check them on seeds that the choice never saw, 101-103, 150
+episodes at a step cap of 3,000:
 
 * the hierarchy needs fewer than a third of its first 15 episodes' actions in its last 15, and
   flat SARSA fewer than half, in ``one_wall`` and in ``goal_room`` (both worlds fixed before
-  any held-out run). The hierarchy in ``goal_room`` does not (docs/learning.md): a strict
-  expected failure.
-* the hierarchy with ``end_value.yaml`` (its tactician values where its strategy ends,
-  chosen on the tuning seeds) meets the hierarchy's criterion in both worlds.
+  any held-out run).
 * in the building neither learner needs clearly fewer steps at the end (a strict expected
-  failure, issue 4's, restated on the held-out seeds), and with these defaults neither does the
-  hierarchy with ``landmark.yaml`` (a strict expected failure: it passed with the earlier
-  defaults).
+  failure, issue 4's, restated on the held-out seeds); the hierarchy with ``landmark.yaml``
+  (the strategist sees the recharge point's bearing) needs under 0.6 of its first steps.
 
 In the default world (calibrated, at its own step cap, the first trials of the held-out
 Table 2), issue 4's criteria with the tuned defaults: flat SARSA halves its actions, the
-hierarchy does not (a strict expected failure).
+hierarchy does not reach a third (a strict expected failure).
 
 The paper's "HRL collides far less than flat RL" stays a strict expected failure: with their
-tuned starts flat SARSA keeps off the walls better than the hierarchy in these worlds and in
-the default one. A strict
-marker fails the suite the moment its test passes, so that the marker is removed.
-"""
+tuned starts flat SARSA keeps off the walls about as well as the hierarchy in these worlds, and
+better in the default one. A strict marker fails the suite the moment its test passes, so that
+the marker is removed."""
 
 from pathlib import Path
 
@@ -69,14 +65,6 @@ def family():
 
 
 @pytest.fixture(scope='module')
-def end_value():
-    """The hierarchy with end_value.yaml (docs/learning.md, round 7) in the two worlds."""
-    return fly_all(('one_wall', 'goal_room'), presets=('hrl',),
-                   settings=str(Path(__file__).resolve().parents[1] / 'config'
-                                / 'end_value.yaml'))
-
-
-@pytest.fixture(scope='module')
 def building():
     return fly_all(('building',))
 
@@ -92,29 +80,16 @@ def mean_steps(runs, part):
     return float(np.mean([rows[part, 0].mean() for rows in runs]))
 
 
-@pytest.mark.parametrize('preset, world', [
-    ('flat', 'one_wall'), ('flat', 'goal_room'), ('hrl', 'one_wall'),
-    pytest.param('hrl', 'goal_room', marks=pytest.mark.xfail(
-        strict=True, reason='measured on seeds 101-103: 589 -> 323 actions (first vs last 15 '
-        'episodes; seed 101 543 -> 865, 102 538 -> 68, 103 686 -> 35), where the tuning seeds '
-        'gave 495 -> 104 (docs/learning.md)'))])
+@pytest.mark.parametrize('preset', ['flat', 'hrl'])
+@pytest.mark.parametrize('world', ['one_wall', 'goal_room'])
 def test_clearly_fewer_actions_at_the_end_on_held_out_seeds(family, preset, world):
     runs = family[(preset, world)]
     first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
     assert last < RATIO[preset] * first, (preset, world, first, last)
 
 
-@pytest.mark.parametrize('world', ['one_wall', 'goal_room'])
-def test_a_tactician_that_values_where_it_stops_learns_both_worlds(end_value, world):
-    """end_value.yaml (chosen on tuning seeds 1-5) on the held-out seeds: the hierarchy's
-    criterion, in goal_room too, where the defaults' hierarchy fails it."""
-    runs = end_value[('hrl', world)]
-    first, last = mean_steps(runs, FIRST), mean_steps(runs, LAST)
-    assert last < RATIO['hrl'] * first, (world, first, last)
-
-
 @pytest.mark.xfail(strict=True, reason='measured on seeds 101-103, step cap 3000: flat 1,181 -> '
-                   '1,143 actions (first vs last 15 episodes), hierarchy 1,728 -> 1,937 '
+                   '1,143 actions (first vs last 15 episodes), hierarchy 1,522 -> 1,380 '
                    '(docs/learning.md)')
 def test_both_need_clearly_fewer_steps_at_the_end_in_the_building(building):
     for preset in ('flat', 'hrl'):
@@ -123,9 +98,6 @@ def test_both_need_clearly_fewer_steps_at_the_end_in_the_building(building):
         assert last < RATIO[preset] * first, (preset, first, last)
 
 
-@pytest.mark.xfail(strict=True, reason='measured with the family defaults, seeds 1-3: 2,019 -> '
-                   '1,429 steps (first vs last 15 episodes); with the earlier defaults it was '
-                   '1,982 -> 990 and passed (docs/learning.md)')
 def test_hierarchy_with_the_landmark_needs_clearly_fewer_steps_in_the_building(tmp_path):
     """The building, landmark.yaml (the strategist sees the recharge point's bearing), 3
     trials x 150 episodes, step cap 3000, through `aj experiment`'s own code."""
@@ -146,7 +118,7 @@ def test_hierarchy_with_the_landmark_needs_clearly_fewer_steps_in_the_building(t
 
 
 @pytest.mark.xfail(strict=True, reason='measured on seeds 101-103: collisions per trial flat '
-                   '1,793 vs hierarchy 2,508 (one_wall), 3,041 vs 4,616 (goal_room)')
+                   '1,793 vs hierarchy 1,554 (one_wall), 3,041 vs 1,628 (goal_room)')
 def test_hierarchy_collides_far_less_than_flat(family):
     for world in ('one_wall', 'goal_room'):
         flat = sum(rows[:, 1].sum() for rows in family[('flat', world)])
@@ -155,8 +127,8 @@ def test_hierarchy_collides_far_less_than_flat(family):
 
 
 @pytest.mark.parametrize('preset', ['flat', pytest.param('hrl', marks=pytest.mark.xfail(
-    strict=True, reason='measured on seeds 101-103: 6,374 -> 5,752 actions (first vs last 15 '
-    'episodes); on seeds 101-110 5,832 -> 6,180 (docs/results.md)'))])
+    strict=True, reason='measured on seeds 101-103: 6,412 -> 3,174 actions (first vs last 15 '
+    'episodes); on seeds 101-110 5,040 -> 2,797 (docs/results.md)'))])
 def test_clearly_fewer_actions_at_the_end_in_the_default_world(calibrated, preset):
     """Issue 4's first criterion in the calibrated world with today's (tuned) defaults."""
     runs = calibrated[(preset, 'calibrated')]
@@ -165,7 +137,7 @@ def test_clearly_fewer_actions_at_the_end_in_the_default_world(calibrated, prese
 
 
 @pytest.mark.xfail(strict=True, reason='measured on seeds 101-103: collisions per trial flat '
-                   '8,289 vs hierarchy 32,135; on seeds 101-110 7,998 vs 31,278')
+                   '8,289 vs hierarchy 12,571; on seeds 101-110 7,998 vs 12,930')
 def test_hierarchy_collides_far_less_than_flat_in_the_default_world(calibrated):
     flat = sum(rows[:, 1].sum() for rows in calibrated[('flat', 'calibrated')])
     hrl = sum(rows[:, 1].sum() for rows in calibrated[('hrl', 'calibrated')])

@@ -51,10 +51,12 @@ CASES = {
     # the tactician's judge overrules some of the proposals whose updates it enters
     'end-value': ('hrl', ('tactician', 'strategist'), False),
 }
-#: Tactician and judge parameters of a case beyond the defaults.
-TACTICIAN = {'end-value': {'end_value': 'strategist'}}
+#: Tactician parameters of a case, and the ones whose episodes its own must differ from (so
+#: that the graph really applied them).
+TACTICIAN = {'end-value': ({'end_value': 'strategist'}, {'end_value': 'none'})}
 #: Seeds other than 4: one on which end_value changes the first episode already.
 SEEDS = {'end-value': 7}
+#: Judge parameters beyond the defaults, per judged level.
 JUDGE = {'strategist': {'backup_action': DOWN}}
 
 
@@ -155,8 +157,9 @@ def env_episodes(text):
 def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case, ros_domain):
     agent, judged, battery = CASES[case]
     seed = SEEDS.get(case, 4)
+    tactician, contrast = TACTICIAN.get(case, (None, None))
     procs = start_graph(tmp_path, agent, judged, battery, seed,
-                        str(ros_domain), tactician=TACTICIAN.get(case))
+                        str(ros_domain), tactician=tactician)
     try:
         deadline = time.monotonic() + TIMEOUT
         text = ''
@@ -175,10 +178,10 @@ def test_agent_nodes_run_episodes_like_the_batch_runner(tmp_path, case, ros_doma
     assert ' 0 stale dropped, 0 rejected, 0 ticks held' in text, text  # every command in time
     graph = env_episodes(text)
     assert len(graph) == EPISODES and all(steps > 0 for steps, _, _ in graph)
-    batch = batch_episodes(agent, judged, battery, seed, TACTICIAN.get(case))
+    batch = batch_episodes(agent, judged, battery, seed, tactician)
     assert [(s, pytest.approx(r), c) for s, r, c in graph] == batch
-    if case in TACTICIAN:  # the setting changes these episodes, so the graph applied it
-        assert batch != batch_episodes(agent, judged, battery, seed)
+    if contrast:  # the setting changes these episodes, so the graph applied it
+        assert batch != batch_episodes(agent, judged, battery, seed, contrast)
     for name, log in logs.items():
         assert 'Traceback' not in log, f'{name}: {log[-2000:]}'
 

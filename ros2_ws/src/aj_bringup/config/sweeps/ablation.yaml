@@ -1,7 +1,8 @@
 # The ablation of issue 17: from today's defaults, each open choice the paper leaves to us set
 # back alone to its most literal reading (ros2_ws/src/aj_agent/config/paper_literal.yaml; a
-# subgoal pseudo-reward of 0 and no option initiation sets, which the paper does not have),
-# one point each, on held-out seeds 101-110 in the default world (calibrated). The hierarchy's
+# subgoal pseudo-reward of 0 and no option initiation sets, which the paper does not have; a
+# strategy that learns within itself only, as in its Algorithm 2), one point each, on held-out
+# seeds 101-110 in the default world (calibrated). The hierarchy's
 # choices run with and without the tactician judge (hrl, shrl), flat SARSA's alone. The first
 # three points are today's defaults, the study's baseline.
 # aj sweep ros2_ws/src/aj_bringup/config/sweeps/ablation.yaml --out runs/ablation
@@ -18,6 +19,8 @@ points:
   - {name: defaults, preset: shrl}
   - {name: flat_q_init_0, preset: flat, agent.flat.q_init: 0.0}
   - {name: flat_gamma_0.95, preset: flat, agent.flat.gamma: 0.95}
+  - {name: no_end_value, preset: hrl, agent.tactician.end_value: none}
+  - {name: no_end_value, preset: shrl, agent.tactician.end_value: none}
   - {name: world_frame, preset: hrl, agent.tactician.frame: world}
   - {name: world_frame, preset: shrl, agent.tactician.frame: world}
   - {name: full_stop, preset: hrl, agent.tactician.stationary_along: false}
