@@ -144,13 +144,16 @@ def test_no_pool_worker_outlives_a_killed_experiment(sig):
 def test_the_setting_section_is_written_from_what_the_experiment_ran_with(tmp_path):
     """REPORT.md's differences of setting name the experiment's own world and physics and the
     learners' current defaults, not a fixed text."""
-    from aj_agent.configs import FlatConfig, StrategistConfig
+    from aj_agent.configs import FlatConfig, StrategistConfig, TacticianConfig
     from aj_analysis.reporting import setting_notes
     default = setting_notes({})
     assert "world is `calibrated`" in default and 'linear air drag 0.198 1/s' in default
     flat, strat = FlatConfig().sarsa, StrategistConfig().sarsa
     assert f'Flat SARSA {flat.alpha:g} / {flat.gamma:g} / {flat.q_init:g}' in default
     assert f'Strategist {strat.alpha:g} / {strat.gamma:g} / {strat.q_init:g}' in default
+    tact = TacticianConfig().sarsa
+    assert f'Tactician {tact.alpha:g} / {tact.gamma:g} / {tact.q_init:g}' in default
+    assert "bootstraps on the strategist's value where it ended" in default
     # experiment.json's sim_config: the --sim-config file's fields
     hall = setting_notes({'world': 'hall', 'sim_config': {'restitution': 0.3}, 'judge_row': 8})
     assert "world is `hall`" in hall and 'no drag' in hall

@@ -227,6 +227,12 @@ def judges_ran(exp_dir: str) -> dict:
     return found
 
 
+#: What a strategy's last update bootstraps on, per tactician ``end_value``.
+END_VALUE_TEXT = {
+    'none': 'a strategy learns within itself only (its last update bootstraps on nothing at '
+            'the subgoal, on its own table at the cap)',
+    'strategist': "a strategy's last update at its subgoal or cap bootstraps on the "
+                  "strategist's value where it ended"}
 _JUDGE_STATES = {
     'full': "the proposal's full state", 'ranges': 'the range bins alone',
     'ranges_velocity': 'the range and velocity bins',
@@ -341,8 +347,8 @@ and velocity per axis at {', '.join(f'{v:g}' for v in flat.velocity_magnitudes)}
 Tactician {sarsa(tact.sarsa)}, its tables in the {tact.frame} frame, a strategy ending at its \
 subgoal (within {tact.range_thresholds[0]:g} m of the wall ahead, closing on it slower than \
 {tact.stationary_speed:g} m/s{'' if tact.bounce_subgoal else ', in an interval without a bounce'}) \
-or after {tact.step_cap} ticks, pseudo-reward {tact.subgoal_reward:g} at the subgoal. \
-Strategist {sarsa(strat.sarsa)} on range bins {', '.join(f'{v:g}' for v in strat.range_thresholds)} \
+or after {tact.step_cap} ticks, pseudo-reward {tact.subgoal_reward:g} at the subgoal; \
+{END_VALUE_TEXT[tact.end_value]}. Strategist {sarsa(strat.sarsa)} on range bins {', '.join(f'{v:g}' for v in strat.range_thresholds)} \
 m and its last {strat.history} strateg{'y' if strat.history == 1 else 'ies'}; root \
 {sarsa(root.sarsa)}. How they were chosen: docs/learning.md. Settings other than these \
 are listed under "Agent settings" when the experiment was run with `--agent-config`.
