@@ -2,9 +2,9 @@
 # The strategist's state is the bearing of the recharge point (the landmark the paper's agent
 # tracks for its battery, Section IV.B) in 2.5 m cells instead of the coarse ranges, with a
 # pessimistic start. It tells the rooms of the building apart, which the ranges cannot. It
-# scored best on the learning family but is not the default, as it gives the strategist a
-# position that the paper's agents and flat SARSA do not have (docs/learning.md, with its
-# measurements in the building).
+# scores best on the learning family (with the tactician of round 6 and of round 7) but is not
+# the default, as it gives the strategist a position that the paper's agents and flat SARSA do
+# not have (docs/learning.md, with its measurements in the building).
 strategist:
   use_ranges: false
   landmark_cell: 2.5

@@ -96,10 +96,13 @@ def is_done(task: Task) -> bool:
 #: The run.json fields that define a trial; a resumed experiment must ask for the same ones.
 DEFINING = ('preset', 'episodes', 'seed', 'judged_levels', 'judge_row', 'battery', 'world',
             'max_steps', 'agent_config', 'sim_config', 'load_tables', 'greedy', 'freeze',
-            'judge_config', 'judge_options')
+            'judge_config', 'judge_options', 'learners')
 #: DEFINING keys that run.json holds only when set, with the value their absence means.
 OPTIONAL = {'load_tables': None, 'greedy': False, 'freeze': False, 'judge_config': None,
-            'judge_options': None}
+            'judge_options': None, 'learners': None}
+#: DEFINING keys an older version did not record, with what they name: such a trial may have
+#: been made with other defaults.
+RECORDED_SINCE = {'judge_options': "its judges' options", 'learners': "its learners' settings"}
 
 
 def check_resumable(task: Task) -> None:
@@ -114,10 +117,10 @@ def check_resumable(task: Task) -> None:
     wanted = dict(OPTIONAL, **task.spec.meta())
     recorded = dict(OPTIONAL, **recorded)
     for key in DEFINING:
-        if key == 'judge_options' and recorded[key] is None and wanted[key]:
-            raise ValueError(f'{task.folder}: holds a judged trial whose run.json does not name '
-                             f"its judges' options: it was made by an older version, whose "
-                             f'judge defaults may differ; give another --out')
+        if key in RECORDED_SINCE and recorded[key] is None and wanted[key]:
+            raise ValueError(f'{task.folder}: holds a trial whose run.json does not name '
+                             f'{RECORDED_SINCE[key]}: it was made by an older version, whose '
+                             f'defaults may differ; give another --out')
         if key in recorded and recorded[key] != wanted[key]:
             raise ValueError(f'{task.folder}: holds a trial run with {key} {recorded[key]!r}, '
                              f'this experiment asks for {wanted[key]!r}; resume with the '

@@ -57,6 +57,9 @@ PRESETS = {
     'shrl-battery': Preset('shrl-battery', 'hrl', ('tactician', 'root'), battery=True),
 }
 
+#: The agent settings sections each agent learns with (a run records them whole, `learners`).
+LEARNER_SECTIONS = {'random': (), 'flat': ('flat',), 'hrl': ('tactician', 'strategist', 'root')}
+
 
 def default_world() -> str:
     """Path of the default world (aj_sim.world.DEFAULT_WORLD), in the source tree or installed."""
@@ -161,6 +164,14 @@ class RunSpec:
     @property
     def world_path(self) -> str:
         return self.world or default_world()
+
+    def learners(self) -> dict:
+        """Every setting of this run's learners, defaults filled in (the sections of its agent,
+        LEARNER_SECTIONS): what run.json records, so that a trial made with other defaults is
+        neither copied by --reuse nor taken on resume."""
+        from aj_agent.agent_config import full_sections
+        sections = full_sections(self.agent_settings)
+        return {name: sections[name] for name in LEARNER_SECTIONS[self.agent]}
 
     @functools.cached_property
     def agent_settings(self):
@@ -292,7 +303,7 @@ class RunSpec:
     META_FIELDS = ('preset', 'agent', 'episodes', 'seed', 'judged_levels', 'judge_row', 'judge',
                    'battery', 'world', 'max_steps', 'mode', 'rtf', 'agent_config', 'sim_config',
                    'world_physics', 'v_safe', 'judges', 'judge_config', 'agent_params',
-                   'load_tables', 'greedy', 'freeze', 'judge_options')
+                   'load_tables', 'greedy', 'freeze', 'judge_options', 'learners')
     #: The meta() fields that say how the judges were asked for (a row, per-level settings, a
     #: judge file).
     JUDGE_META_FIELDS = ('judge_row', 'judge', 'judges', 'judge_config')
@@ -316,6 +327,7 @@ class RunSpec:
                if self.judge_params or self.judge_file else {}),
             **({'judge_config': self.judge_settings} if self.judge_file else {}),
             **({'judge_options': self.judge_options()} if self.judged_levels else {}),
+            **({'learners': self.learners()} if LEARNER_SECTIONS[self.agent] else {}),
             **({'agent_params': [list(p) for p in self.agent_params]}
                if self.agent_params else {}),
             **({'load_tables': self.tables and os.path.abspath(self.tables),

@@ -105,3 +105,40 @@ def test_a_judged_run_records_the_options_its_judge_acts_with(tmp_path):
         assert "does not name its judges' options" in str(exc) and str(source) in str(exc)
     else:
         raise AssertionError('a judged trial without its options was taken on resume')
+
+
+def test_a_run_records_its_learners_settings_with_the_defaults_filled_in(tmp_path):
+    """run.json holds every setting of the agent's learners, so a trial made when the defaults
+    were others (as the hierarchy's before round 7) is neither copied by --reuse nor taken on
+    resume, though both asked for the defaults."""
+    from aj_agent.configs import TacticianConfig
+    from aj_bringup.experiment import Task, check_resumable, reusable_trials
+    spec = RunSpec(preset='hrl', episodes=2, seed=7, max_steps=30).validate()
+    learners = spec.meta()['learners']
+    assert set(learners) == {'tactician', 'strategist', 'root'}
+    assert learners['tactician']['end_value'] == TacticianConfig().end_value
+    assert learners['tactician']['q_init'] == TacticianConfig().sarsa.q_init
+    assert set(RunSpec(preset='flat', episodes=2).validate().meta()['learners']) == {'flat'}
+    assert 'learners' not in RunSpec(preset='random', episodes=2).validate().meta()
+
+    older = dict(spec.meta(), learners=dict(learners, tactician=dict(
+        learners['tactician'], end_value='none', q_init=-30.0, gamma=0.98)))
+    unrecorded = {k: v for k, v in spec.meta().items() if k != 'learners'}
+    source = tmp_path / 'old' / 'trial_1'
+    os.makedirs(source)
+    task = Task('table2', 'hrl', 1, spec, str(tmp_path / 'new' / 'trial_1'))
+    for meta in (older, unrecorded):
+        (source / 'run.json').write_text(json.dumps(meta))
+        assert reusable_trials([task], [str(tmp_path / 'old')]) == []
+    (source / 'run.json').write_text(json.dumps(spec.meta()))
+    assert reusable_trials([task], [str(tmp_path / 'old')]) == [(str(source), task)]
+
+    for meta, message in ((older, 'holds a trial run with learners'),
+                          (unrecorded, "does not name its learners' settings")):
+        (source / 'run.json').write_text(json.dumps(meta))
+        try:
+            check_resumable(Task('table2', 'hrl', 1, spec, str(source)))
+        except ValueError as exc:
+            assert message in str(exc) and str(source) in str(exc), exc
+        else:
+            raise AssertionError('a trial with other learner settings was taken on resume')
