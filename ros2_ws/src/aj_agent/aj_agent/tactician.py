@@ -2,12 +2,13 @@
 per direction strategy, and the fixed recharge policy for the RECHARGE strategy.
 
 A direction strategy ends at its subgoal (:func:`aj_agent.options.subgoal_holds`, with the
-``subgoal_reward`` pseudo-reward; terminal), at ``step_cap`` (a truncation) or at the episode
-end; RECHARGE ends at ``full_battery``, at ``recharge_cap`` or at the episode end. The reported
-reward is discounted with the strategist's gamma (``report_gamma``). With ``end_value:
-strategist`` the last update of a strategy that ended at its subgoal or cap waits for the next
-strategy's choice (``start(strategy, tick, value)``) and bootstraps on gamma times the
-strategist's value there; it is dropped if no choice comes.
+``subgoal_reward`` pseudo-reward), at ``step_cap`` or at the episode end; RECHARGE ends at
+``full_battery``, at ``recharge_cap`` or at the episode end. The reported reward is discounted
+with the strategist's gamma (``report_gamma``). With ``end_value: strategist`` (the default)
+the last update of a strategy that ended at its subgoal or cap waits for the next strategy's
+choice (``start(strategy, tick, value)``) and bootstraps on gamma times the strategist's value
+there; it is dropped if no choice comes. With ``end_value: none`` the subgoal is terminal and
+the cap a truncation. The goal is terminal, the episode step cap a truncation.
 """
 
 from __future__ import annotations
