@@ -19,8 +19,8 @@ points:
   - {name: defaults, preset: shrl}
   - {name: flat_q_init_0, preset: flat, agent.flat.q_init: 0.0}
   - {name: flat_gamma_0.95, preset: flat, agent.flat.gamma: 0.95}
-  - {name: no_end_value, preset: hrl, agent.tactician.end_value: none}
-  - {name: no_end_value, preset: shrl, agent.tactician.end_value: none}
+  - {name: end_value_none, preset: hrl, agent.tactician.end_value: none}
+  - {name: end_value_none, preset: shrl, agent.tactician.end_value: none}
   - {name: world_frame, preset: hrl, agent.tactician.frame: world}
   - {name: world_frame, preset: shrl, agent.tactician.frame: world}
   - {name: full_stop, preset: hrl, agent.tactician.stationary_along: false}
