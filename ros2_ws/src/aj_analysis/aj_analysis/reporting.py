@@ -348,8 +348,9 @@ Tactician {sarsa(tact.sarsa)}, its tables in the {tact.frame} frame, a strategy 
 subgoal (within {tact.range_thresholds[0]:g} m of the wall ahead, closing on it slower than \
 {tact.stationary_speed:g} m/s{'' if tact.bounce_subgoal else ', in an interval without a bounce'}) \
 or after {tact.step_cap} ticks, pseudo-reward {tact.subgoal_reward:g} at the subgoal; \
-{END_VALUE_TEXT[tact.end_value]}. Strategist {sarsa(strat.sarsa)} on range bins {', '.join(f'{v:g}' for v in strat.range_thresholds)} \
-m and its last {strat.history} strateg{'y' if strat.history == 1 else 'ies'}; root \
+{END_VALUE_TEXT[tact.end_value]}. Strategist {sarsa(strat.sarsa)} on range bins \
+{', '.join(f'{v:g}' for v in strat.range_thresholds)} m and its last {strat.history} \
+strateg{'y' if strat.history == 1 else 'ies'}; root \
 {sarsa(root.sarsa)}. How they were chosen: docs/learning.md. Settings other than these \
 are listed under "Agent settings" when the experiment was run with `--agent-config`.
 - **Judge.** Baseline Table 3 row {int(meta.get('judge_row') or 1)} (j0 {judge.j0:g}, phi {judge.phi:g}, rho \
