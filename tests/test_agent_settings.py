@@ -77,8 +77,8 @@ def test_experiment_report_lists_the_settings_it_ran_with(tmp_path):
                           agent_config=LITERAL, out=str(out), quiet=True) == 0
     report = (out / 'REPORT.md').read_text()
     assert 'Agent settings of this experiment' in report
-    assert ('tactician: bounce_subgoal True, frame world, q_init 0.0, stationary_along False'
-            in report)
+    assert ('tactician: bounce_subgoal True, end_value none, frame world, gamma 0.98, q_init '
+            '0.0, stationary_along False' in report)
     assert 'Step cap of this experiment:** 200' in report
 
 
