@@ -9,13 +9,11 @@ action (each the mean of the trials' rates), fast collisions, actions per episod
 then, over the grid's points, the Spearman rank correlation of interjections per action with
 collisions per action and with fast collisions, and how many points have fewer fast collisions
 than the baseline (an unjudged `hrl` experiment folder, its trials of the grid's seeds). Reads
-only; needs no ROS.
+only; the baseline needs the activated workspace (``. ros2_ws/activate.sh``).
 """
 
 import argparse
 import csv
-import glob
-import json
 import os
 import sys
 from collections import defaultdict
@@ -53,14 +51,15 @@ def mean(values):
 
 
 def baseline_fast(folder, seeds):
-    """Mean fast collisions per trial of the baseline folder's trials with these seeds."""
-    fast = []
-    for path in sorted(glob.glob(os.path.join(folder, 'trial_*', 'run.json'))):
-        with open(path) as f:
-            if json.load(f).get('seed') not in seeds:
-                continue
-        with open(os.path.join(os.path.dirname(path), 'episodes.csv')) as f:
-            fast.append(sum(int(row['fast_collisions']) for row in csv.DictReader(f)))
+    """Mean fast collisions per trial of the baseline folder's trials with these seeds (read
+    as `aj report` reads an experiment folder)."""
+    from aj_analysis.measures import discover, summarise
+    from aj_analysis.run_folder import load_run
+    try:
+        runs = [load_run(path) for paths in discover(folder).values() for path in paths]
+    except ValueError as exc:
+        sys.exit(f'error: {exc}')
+    fast = [summarise(run)['fast_collisions'] for run in runs if run.meta.get('seed') in seeds]
     if not fast:
         sys.exit(f'error: {folder}: no trial with the seeds {sorted(seeds)}')
     return mean(fast)

@@ -310,7 +310,7 @@ def test_plain_subscribers_hear_every_topic_of_a_recorded_run_without_qos_errors
     # The listener is an outside node that the graph does not wait for: the run must outlast
     # its discovery of every node (seconds at worst), or it hears nothing of a late one. The
     # root publishes root_option only at an episode's start (no battery), so the run has six
-    # episodes: with three, a full run once ended before the listener had found the root.
+    # episodes: with three, a loaded machine's run once ended with none of it heard.
     run = AjRun('shrl', '--episodes', 6, '--seed', 4, '--max-steps', 400, out=tmp_path / 'run')
     try:
         assert probe.spin_until(lambda: run.proc.poll() is not None, 180), run.output
