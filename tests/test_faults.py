@@ -202,7 +202,9 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
     run = AjRun('shrl', '--episodes', 3, '--seed', SEED, '--max-steps', MAX_STEPS, '--respawn',
                 out=tmp_path / 'run', env=env)
     try:
-        run.wait_for(r'^episode 1/3:', 120)   # at once: two episodes left for the restart
+        # at once: two episodes left for the restart. The line comes once the runner heard
+        # every verdict of episode 1, so the kill cannot take one of them with it.
+        line = run.wait_for(r'^episode 1/3: .*interjections (\d+),', 120)
         run.kill('judge_tactician')
         run.wait_for(r"^warning: node 'judge_tactician' exited with code -9", 30)
         code = run.wait(120)
@@ -212,6 +214,7 @@ def test_respawn_restarts_a_killed_judge_and_the_env_holds_the_last_command(tmp_
     assert 'restart 1 of at most' in run.output and 'error:' not in run.output
     rows = episodes(run.out / 'episodes.csv')
     assert len(rows) == 3 and rows[0] == twin[0]
+    assert line.group(1) == twin[0]['interjections'], line.group(0)
     # the judge was started twice (its log is appended to); its new instance starts afresh
     judge_log = run.log('judge_tactician')
     assert judge_log.count(': judge for level tactician: ') == 2, judge_log[-2000:]

@@ -405,16 +405,17 @@ class RunMetrics:
                 (int(verdict.tick), LEVELS.index(level), f32(verdict.probability),
                  bool(verdict.overruled)))
 
-    def judged_every_step(self, level: str) -> bool:
-        """Whether every finished episode has a `level` verdict for each of its steps (true of
-        a primitive-level judge, which judges every command; the graph runner waits for it)."""
+    def judged_every_step(self, level: str, rows: list | None = None) -> bool:
+        """Whether every finished episode (or each of `rows`) has a `level` verdict for each of
+        its steps (true of a primitive-level judge, which judges every command; the graph
+        runner waits for it)."""
         return all(self._judge.get((row.episode, level), _JudgeEpisode()).decisions >= row.steps
-                   for row in self.finished())
+                   for row in (self.finished() if rows is None else rows))
 
-    def commanded_every_step(self) -> bool:
-        """Whether every finished episode has the command of each of its steps (ticks 0 to
-        steps - 1; the graph runner waits for them in lockstep)."""
-        for row in self.finished():
+    def commanded_every_step(self, rows: list | None = None) -> bool:
+        """Whether every finished episode (or each of `rows`) has the command of each of its
+        steps (ticks 0 to steps - 1; the graph runner waits for them in lockstep)."""
+        for row in (self.finished() if rows is None else rows):
             decided = self._decisions.get(row.episode)
             options = decided.option[:row.steps] if decided is not None else b''
             if len(options) < row.steps or _UNHEARD in options:

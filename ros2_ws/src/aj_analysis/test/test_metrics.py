@@ -125,3 +125,7 @@ def test_judged_every_step_waits_for_the_verdict_of_every_step():
     assert m.judged_every_step('tactician')
     m.on_step(step(1, 0))                            # an unfinished episode does not count
     assert m.judged_every_step('tactician')
+    m.on_step(step(1, 1, done=True))                 # episode 1 ended, its verdict not come
+    assert not m.judged_every_step('tactician')
+    assert m.judged_every_step('tactician', [m.episodes[0]])
+    assert not m.judged_every_step('tactician', [m.episodes[1]])

@@ -243,6 +243,7 @@ def run_graph(spec: RunSpec, out: str | None = None, record: bool = True,
         _catch_up(runner, group, bag_dir)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        runner.flush_progress()
         codes = group.stop(last=('recorder',))
         runner.close()
     meta = dict(spec.meta(), runner='graph', bag=bag_dir, exit_codes=codes,

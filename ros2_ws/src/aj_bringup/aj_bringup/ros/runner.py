@@ -1,6 +1,6 @@
 """The runner node of `aj run` (`/aj/aj_runner`): it counts the run's step events, verdicts,
 commands, strategy ends and poses with the same `RunMetrics` as the in-process runner, prints
-progress after each episode and measures each process's CPU time per tick. The supervisor
+each episode's line once it heard all of the episode (the line is its row) and measures each process's CPU time per tick. The supervisor
 (aj_bringup.graph) starts the nodes, watches them and spins this node between its checks.
 """
 
@@ -58,6 +58,7 @@ class Runner:
         self._first_since = None
         self.started = time.monotonic()
         self._finished_at = None   # wall time at which the last episode was counted
+        self._unprinted = []       # (episode, wall time of its end, ticks/s then), in order
         self.ticks = 0
         self.first_step_at = None  # wall time of the first / newest step event [s]
         self.last_step_at = None
@@ -110,37 +111,60 @@ class Runner:
         self.metrics.on_step(msg)
         if msg.done:
             self._cpu_last = self._cpu_snapshot()
-            row = self.metrics.episodes[msg.episode]
-            rate = self.ticks_per_second()
+            self._unprinted.append((msg.episode, self.last_step_at, self.ticks_per_second()))
+            self._print_progress()
+
+    def _complete(self, rows: list) -> bool:
+        """Whether the runner heard everything of the episodes `rows` it waits for: (for a
+        tactician judge) a verdict for every step and (in lockstep) the command of every step."""
+        complete = all(self.metrics.judged_every_step(level, rows)
+                       for level in self.spec.judged_levels if level == 'tactician')
+        if complete and self.spec.mode == 'lockstep':
+            complete = self.metrics.commanded_every_step(rows)
+        return complete
+
+    def _print_progress(self, force: bool = False) -> None:
+        """Print the line of each ended episode, in order, once the runner heard all of it (so
+        the line is the episode's row in episodes.csv), DRAIN s after its end or (`force`) now;
+        a line printed before that says so."""
+        while self._unprinted:
+            episode, ended_at, rate = self._unprinted[0]
+            row = self.metrics.episodes[episode]
+            complete = self._complete([row])
+            if not (complete or force or time.monotonic() - ended_at >= self.DRAIN):
+                return
+            self._unprinted.pop(0)
             self.out.write(f'episode {row.episode + 1}/{self.spec.episodes}: steps {row.steps}, '
                            f'return {row.ret:.1f}, collisions {row.collisions} '
                            f'(fast {row.fast_collisions}), interjections {row.interjections}, '
                            f'battery depletions {row.battery_depletions}'
-                           f'{"" if row.reached_goal else ", step cap"} | {rate:,.0f} ticks/s\n')
+                           f'{"" if row.reached_goal else ", step cap"} | {rate:,.0f} ticks/s'
+                           f'{"" if complete else " (not every verdict or command heard yet)"}\n')
             self.out.flush()
 
-    #: After the last episode, how long the runner waits at most for the verdicts, statuses and
+    def flush_progress(self) -> None:
+        """Print the line of every ended episode not printed yet (a run that ends early)."""
+        self._print_progress(force=True)
+
+    #: After an episode's end, how long the runner waits at most for its verdicts, statuses and
     #: poses still in flight [wall s] (their subscriptions may match after the env started).
     DRAIN = 10.0
 
     def done(self) -> bool:
-        """Every episode finished, (for a tactician judge) a verdict for every step and (in
-        lockstep) the command of every step; or DRAIN s have passed since the last episode
-        (warned)."""
+        """Every episode finished and heard in full (see _complete), or DRAIN s have passed
+        since the last episode (warned); the line of every episode is printed then."""
         if len(self.metrics.finished()) < self.spec.episodes:
             return False
         if self._finished_at is None:
             self._finished_at = time.monotonic()
-        complete = all(self.metrics.judged_every_step(level)
-                       for level in self.spec.judged_levels if level == 'tactician')
-        if complete and self.spec.mode == 'lockstep':
-            complete = self.metrics.commanded_every_step()
-        if complete:
+        if self._complete(self.metrics.finished()):
+            self.flush_progress()
             return True
         if time.monotonic() - self._finished_at < self.DRAIN:
             return False
         self.out.write(f'warning: the runner has not heard every verdict, command, status or pose '
                        f'{self.DRAIN:g} s after the last episode; writing what it has\n')
+        self.flush_progress()
         return True
 
     #: Longest the runner waits for its verdict, odom, cmd and status subscriptions to match
@@ -165,6 +189,7 @@ class Runner:
         if self._step is None:
             self._subscribe_step()
         self.executor.spin_once(timeout_sec=seconds)
+        self._print_progress()
 
     def received(self) -> str:
         """What the runner counted: distinct step events (tick 0 and every step of each
