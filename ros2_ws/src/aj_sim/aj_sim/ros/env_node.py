@@ -195,10 +195,13 @@ class EnvNode(Node):
         # The pose as a transform map -> base_link, on the global /tf (viewers place the
         # base_link scan beams with it); nothing in the graph reads it.
         self._pub_tf = pub(TFMessage, '/tf', qos.SENSOR_PUB)
-        self._pub_step = pub(StepEvent, 'step', qos.EVENT)
+        self._pub_clock = pub(ClockMsg, '/clock', qos.CLOCK)
         self._pub_episode = pub(EpisodeSummary, 'episode', qos.EVENT)
         self._pub_world = pub(MarkerArray, 'world', qos.LATCHED)
-        self._pub_clock = pub(ClockMsg, '/clock', qos.CLOCK)
+        # `step` last: DDS announces a participant's writers in the order they are made, so a
+        # reader that found `step` (the start gate) has found every other topic too (the
+        # recorder then subscribes /clock before step, and the env waits for both).
+        self._pub_step = pub(StepEvent, 'step', qos.EVENT)
         self._sub_cmd = qos.subscription(self, PrimitiveCommand, 'cmd', self._on_cmd,
                                          qos.DECISION_SUB)
         self._pub_world.publish(convert.world_markers(self.world))
