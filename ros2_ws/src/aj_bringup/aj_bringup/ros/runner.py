@@ -1,7 +1,8 @@
 """The runner node of `aj run` (`/aj/aj_runner`): it counts the run's step events, verdicts,
 commands, strategy ends and poses with the same `RunMetrics` as the in-process runner, prints
-each episode's line once it heard all of the episode (the line is its row) and measures each process's CPU time per tick. The supervisor
-(aj_bringup.graph) starts the nodes, watches them and spins this node between its checks.
+each episode's line once it heard all of the episode (the line is its row) and measures each
+process's CPU time per tick. The supervisor (aj_bringup.graph) starts the nodes, watches them
+and spins this node between its checks.
 """
 
 import os
