@@ -17,6 +17,7 @@ import csv
 import os
 import sys
 from collections import defaultdict
+from statistics import mean
 
 MEASURES = ('interjections_per_action', 'collisions_per_action', 'fast_collisions', 'actions',
             'return')
@@ -44,10 +45,6 @@ def spearman(x, y):
     cov = sum((a - mx) * (b - my) for a, b in zip(rx, ry))
     var = (sum((a - mx) ** 2 for a in rx) * sum((b - my) ** 2 for b in ry)) ** 0.5
     return cov / var if var else float('nan')
-
-
-def mean(values):
-    return sum(values) / len(values)
 
 
 def baseline_fast(folder, seeds):
