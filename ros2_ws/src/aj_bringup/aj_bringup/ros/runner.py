@@ -112,8 +112,8 @@ class Runner:
         self.metrics.on_step(msg)
         if msg.done:
             self._cpu_last = self._cpu_snapshot()
+            # printed by spin() once the runner heard all of the episode
             self._unprinted.append((msg.episode, self.last_step_at, self.ticks_per_second()))
-            self._print_progress()
 
     def _complete(self, rows: list) -> bool:
         """Whether the runner heard everything of the episodes `rows` it waits for: (for a
